@@ -1,0 +1,97 @@
+"""Result objects returned by the pipeline. Frozen; they hold arrays (SI) and never plot or write.
+
+The report writers in :mod:`srbfdp.report` turn them into tables, plots and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Firing:
+    """A measured firing, converted to SI at the reader.
+
+    ``pressure`` is absolute chamber pressure [Pa]; ``thrust`` [N] is None when not measured.
+    ``flags`` marks samples the reader repaired (bridged NaN gaps, removed spikes).
+    """
+
+    time: np.ndarray  # [s], strictly increasing
+    pressure: np.ndarray  # [Pa] absolute
+    thrust: np.ndarray | None = None  # [N]
+    source: str = ""
+    columns: dict[str, str] = field(default_factory=dict)  # role -> column name in the file
+    units: dict[str, str] = field(default_factory=dict)  # role -> unit as read
+    flags: np.ndarray | None = None  # bool per sample, True where the reader repaired a value
+    notes: tuple[str, ...] = ()
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.time.size)
+
+    @property
+    def has_thrust(self) -> bool:
+        return self.thrust is not None
+
+
+@dataclass(frozen=True)
+class Reconstruction:
+    """Algorithm C output on the analysed samples (MODEL.md, Algorithm C). All SI."""
+
+    time: np.ndarray  # [s]
+    pressure: np.ndarray  # [Pa], as used (after any smoothing for the dynamic variant)
+    web: np.ndarray  # R [m]
+    burn_area: np.ndarray  # S_b [m2]
+    free_volume: np.ndarray  # V [m3]
+    nozzle_throat_area: np.ndarray  # s_t from the ablation law [m2]
+    effective_throat_area: np.ndarray  # s_et from the mass balance [m2]
+    hole_area: np.ndarray  # s_h = s_et - s_t [m2]
+    hole_area_lo: np.ndarray  # [m2]
+    hole_area_hi: np.ndarray  # [m2]
+    pressure_model: np.ndarray  # nominal (no hole) pressure the model predicts [Pa]
+    method: str  # "dynamic" or "quasi-steady"
+    active: np.ndarray  # bool mask: between ignition and burnout, where s_h is meaningful
+
+
+@dataclass(frozen=True)
+class ThrustDecomposition:
+    time: np.ndarray  # [s]
+    nozzle: np.ndarray  # F_N [N]
+    hole: np.ndarray  # F_h, magnitude of the hole jet thrust [N]
+    axial_model: np.ndarray  # F_N + sign * F_h, what the load cell should read [N]
+    measured: np.ndarray | None = None  # [N]
+    site: str | None = None  # the fault site whose jet direction was used
+
+
+@dataclass(frozen=True)
+class Breach:
+    detected: bool
+    onset_s: float | None
+    max_hole_area_m2: float
+    time_of_max_s: float | None
+    site: str | None = None
+    site_confidence: float | None = None  # posterior probability of the site, 0..1
+    site_scores: dict[str, float] = field(default_factory=dict)
+    detector: dict[str, Any] = field(default_factory=dict)  # name, threshold, statistic max ...
+
+
+@dataclass(frozen=True)
+class AnalysisResult:
+    firing: Firing
+    motor_name: str
+    motor_source: str
+    method: str
+    reconstruction: Reconstruction
+    thrust: ThrustDecomposition
+    breach: Breach
+    fault_mode: str  # nominal | case_breach | nozzle_anomaly | burn_area_anomaly | undetermined
+    fault_mode_reason: str
+    ignition_s: float
+    burnout_s: float
+    total_impulse_Ns: float | None
+    calibration: dict[str, Any] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    inputs: dict[str, Any] = field(default_factory=dict)
