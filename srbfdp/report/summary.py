@@ -1,0 +1,145 @@
+"""``summary.json`` of an analysis: a JSON-safe dict (schema ``srbfdp.summary/1``).
+
+Also holds the exact US-customary display factors the HTML page and the plots share.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import platform
+from collections.abc import Mapping
+from pathlib import PurePath
+from typing import Any
+
+import numpy as np
+
+from ..results import AnalysisResult
+
+__all__ = [
+    "SCHEMA",
+    "UNITS",
+    "PA_PER_PSI",
+    "N_PER_LBF",
+    "M2_PER_IN2",
+    "analysis_summary",
+    "json_safe",
+    "default_versions",
+]
+
+SCHEMA = "srbfdp.summary/1"
+
+# Exact definitions: 1 lbf = 4.4482216152605 N, 1 in = 0.0254 m, psi = lbf / in^2.
+N_PER_LBF = 4.4482216152605
+M2_PER_IN2 = 0.0254**2
+PA_PER_PSI = N_PER_LBF / M2_PER_IN2
+
+UNITS = {
+    "time": "s",
+    "pressure": "Pa",
+    "area": "m2",
+    "length": "m",
+    "thrust": "N",
+    "impulse": "N s",
+    "site_confidence": "probability 0..1",
+}
+
+
+def json_safe(obj: Any) -> Any:
+    """Turn numpy scalars/arrays, tuples, paths and dataclasses into plain JSON values.
+
+    NaN and +-inf become None, so the output passes ``json.dumps(..., allow_nan=False)``.
+    """
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, Mapping):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, PurePath):
+        return str(obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return json_safe(dataclasses.asdict(obj))
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    return str(obj)
+
+
+def default_versions() -> dict[str, str]:
+    """Versions of Python and the numerical stack that produced a report."""
+    import pandas
+    import scipy
+
+    from .. import __version__
+
+    return {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pandas": pandas.__version__,
+        "srbfdp": __version__,
+    }
+
+
+def _finite_max(values) -> float | None:
+    if values is None:
+        return None
+    arr = np.asarray(values, dtype=np.float64)
+    arr = arr[np.isfinite(arr)]
+    return float(arr.max()) if arr.size else None
+
+
+def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> dict[str, Any]:
+    """The ``summary.json`` dict of an analysis (CONTRACT.md, 'Report folder'). JSON-safe."""
+    b = result.breach
+    th = result.thrust
+    measured = th.measured if th.measured is not None else result.firing.thrust
+    vers = default_versions()
+    if versions:
+        vers.update({str(k): str(v) for k, v in versions.items()})
+    burn_time = None
+    if result.ignition_s is not None and result.burnout_s is not None:
+        burn_time = float(result.burnout_s) - float(result.ignition_s)
+    summary = {
+        "schema": SCHEMA,
+        "firing": result.firing.source,
+        "motor": result.motor_name,
+        "motor_source": result.motor_source,
+        "method": result.method,
+        "ignition_s": result.ignition_s,
+        "burnout_s": result.burnout_s,
+        "burn_time_s": burn_time,
+        "total_impulse_Ns": result.total_impulse_Ns,
+        "peak_pressure_Pa": _finite_max(result.firing.pressure),
+        "peak_thrust_measured_N": _finite_max(measured),
+        "peak_thrust_model_N": _finite_max(th.axial_model),
+        "n_samples": result.firing.n_samples,
+        "has_thrust": measured is not None,
+        "fault_mode": result.fault_mode,
+        "fault_mode_reason": result.fault_mode_reason,
+        "breach": {
+            "detected": bool(b.detected),
+            "onset_s": b.onset_s,
+            "max_hole_area_m2": b.max_hole_area_m2,
+            "time_of_max_s": b.time_of_max_s,
+            "site": b.site,
+            "site_confidence": b.site_confidence,
+            "site_scores": dict(b.site_scores),
+            "detector": dict(b.detector),
+        },
+        "calibration": dict(result.calibration),
+        "notes": list(dict.fromkeys((*result.firing.notes, *result.notes))),
+        "inputs": dict(result.inputs),
+        "versions": vers,
+        "units": dict(UNITS),
+    }
+    return json_safe(summary)
