@@ -34,6 +34,15 @@ SI_UNITS = {
 _ALIASES = {
     "psia": "psi",
     "psig": "psi",
+    "psi": "psi",
+    "bar": "bar",
+    "bara": "bar",
+    "barg": "bar",
+    "mbar": "mbar",
+    # upper-case headers (TIME (S), PC (PSI)) must not read as siemens or megasiemens
+    "s": "s",
+    "ms": "ms",
+    "us": "us",
     "lbf": "lbf",
     "lbs": "lbf",
     "lb": "lbf",
