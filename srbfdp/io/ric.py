@@ -1,0 +1,223 @@
+"""openMotor ``.ric`` motor files (YAML with Python tags) to a :class:`srbfdp.motor.Motor`.
+
+What openMotor stores and how it is read:
+
+- ``data.grains``: in order, each ``{type, properties}``; BATES and Finocyl are understood.
+  Each grain burns out on its own; the motor's S_b(R) is the sum on a common web grid and its
+  web the largest grain web (:func:`srbfdp.physics.grain.combine_curves`).
+- Free volume: the sum of the grains' port volumes. openMotor assumes no gap between grains
+  and no free volume fore or aft of the grain stack, so neither do we.
+- ``data.nozzle``: ``throat`` and ``exit`` are DIAMETERS [m]; ``efficiency`` is the thrust
+  efficiency (openMotor does not apply it to the pressure, neither does the model here).
+- ``data.propellant.tabs``: ``a`` [m/(s Pa^n)], ``n``, ``k`` = gamma, ``t`` = flame temperature
+  [K], ``m`` = molar mass [g/mol], ``minPressure``/``maxPressure`` [Pa];
+  c* = sqrt(R_g T0)/Gamma with R_g = 8314.462618/m (openMotor's own c*). openMotor allows
+  gamma, T0 and M to change between tabs; the model here has one c* and gamma, so they are
+  taken from the first tab and tabs that differ are refused.
+- ``data.config.ambPressure``: the ambient pressure [Pa].
+- The motor's name: the file stem, or the folder name when the stem is generic
+  (``motor.ric``, ``flight.ric``); the propellant keeps its own name.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .. import motor as m
+from ..errors import DesignError
+from ..physics import grain as g
+from .design import DesignLoader, check_tabs, cstar_from_thermo, read_yaml
+
+_GENERIC_STEMS = {"motor", "flight", "design", "ric"}
+
+#: openMotor inhibitedEnds spellings (new: strings; old files: 0..3).
+_INHIBITED = {"neither": "neither", "top": "top", "bottom": "bottom", "both": "both", 0: "neither", 1: "top", 2: "bottom", 3: "both"}
+
+SUPPORTED_GRAINS = ("BATES", "Finocyl")
+
+
+class RicLoader(DesignLoader):
+    """DesignLoader that turns any ``!!python/...`` (or other unknown) tag into plain data."""
+
+
+def _plain_node(loader, tag_suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return loader.construct_mapping(node, deep=True)
+    if isinstance(node, yaml.SequenceNode):
+        return loader.construct_sequence(node, deep=True)
+    return loader.construct_scalar(node)
+
+
+RicLoader.add_multi_constructor("tag:yaml.org,2002:python/", _plain_node)
+RicLoader.add_multi_constructor("!", _plain_node)
+
+
+def _num(props: dict, key: str, *, source, field, positive=True) -> float:
+    if key not in props:
+        raise DesignError(f"missing {key!r}", source=source, field=field)
+    try:
+        v = float(props[key])
+    except (TypeError, ValueError):
+        raise DesignError(f"{key} must be a number, got {props[key]!r}", source=source, field=f"{field}.{key}") from None
+    if positive and not v > 0:
+        raise DesignError(f"{key} must be > 0, got {v:g}", source=source, field=f"{field}.{key}")
+    return v
+
+
+def _grain_curve(i: int, grain: dict, *, source):
+    field = f"data.grains[{i}]"
+    if not isinstance(grain, dict):
+        raise DesignError("a grain must be a mapping {type, properties}", source=source, field=field)
+    kind = grain.get("type")
+    props = grain.get("properties") or {}
+    if kind not in SUPPORTED_GRAINS:
+        raise DesignError(
+            f"grain {i + 1}: type {kind!r} is not supported yet; supported: {', '.join(SUPPORTED_GRAINS)}",
+            source=source,
+            field=field + ".type",
+        )
+    pf = field + ".properties"
+    D = _num(props, "diameter", source=source, field=pf)
+    dc = _num(props, "coreDiameter", source=source, field=pf)
+    L = _num(props, "length", source=source, field=pf)
+    inh_raw = props.get("inhibitedEnds", "Neither")
+    inh = _INHIBITED.get(inh_raw.lower() if isinstance(inh_raw, str) else inh_raw)
+    if inh is None:
+        raise DesignError(f"inhibitedEnds {inh_raw!r} is not Neither, Top, Bottom or Both", source=source, field=pf + ".inhibitedEnds")
+    if dc >= D:
+        raise DesignError(f"coreDiameter ({dc:g} m) must be smaller than diameter ({D:g} m)", source=source, field=pf + ".coreDiameter")
+    if kind == "BATES":
+        web, area = g.bates_curve(D, dc, L, 1, inh)
+        v0 = g.bates_free_volume(dc, L, 1)
+        desc = f"BATES D {D * 1e3:.1f} mm core {dc * 1e3:.1f} mm L {L * 1e3:.1f} mm"
+        exact = lambda R: g.bates_burn_area(R, D, dc, L, 1, inh)  # noqa: E731
+    else:
+        nf = int(props.get("numFins", 0))
+        fw = _num(props, "finWidth", source=source, field=pf, positive=nf > 0)
+        fl = _num(props, "finLength", source=source, field=pf, positive=nf > 0)
+        map_dim = int(props.get("mapDim", g.MAP_DIM_DEFAULT))
+        web, area, v0 = g.finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim)
+        exact = None
+        desc = f"Finocyl D {D * 1e3:.1f} mm core {dc * 1e3:.1f} mm L {L * 1e3:.1f} mm {nf} fins {fw * 1e3:.1f} x {fl * 1e3:.1f} mm"
+    return web, area, v0, desc, exact
+
+
+def ric_cstar(tab: dict) -> float:
+    """openMotor's c* of a propellant tab [m/s]: sqrt(R T / M) / Gamma(k), R = 8314.462618 J/(kmol K)."""
+    return cstar_from_thermo(float(tab["t"]), float(tab["m"]), float(tab["k"]))
+
+
+def parse_ric(data: dict, source: str = "") -> m.Motor:
+    """Build a Motor from the mapping of an openMotor ``.ric`` file (see the module docstring)."""
+    src = source or None
+    body = data.get("data", data)
+    if not isinstance(body, dict) or "grains" not in body:
+        raise DesignError("not an openMotor motor: no data.grains", source=src)
+    grains = body.get("grains") or []
+    if not grains:
+        raise DesignError("the motor has no grains", source=src, field="data.grains")
+    # mapDim is a motor-wide openMotor setting
+    cfg = body.get("config") or {}
+    map_dim = int(cfg.get("mapDim", g.MAP_DIM_DEFAULT))
+    curves, v0, descs, exact = [], 0.0, [], []
+    for i, gr in enumerate(grains):  # loop over a few grains
+        if isinstance(gr, dict) and isinstance(gr.get("properties"), dict):
+            gr = {**gr, "properties": {"mapDim": map_dim, **gr["properties"]}}
+        web, area, v, desc, f = _grain_curve(i, gr, source=src)
+        curves.append((web, area))
+        exact.append(f)
+        v0 += v
+        descs.append(desc)
+    web, area = g.combine_curves(curves, functions=exact) if len(curves) > 1 else curves[0]
+    grain = m.Grain(
+        web=np.asarray(web, float),
+        area=np.asarray(area, float),
+        initial_free_volume=float(v0),
+        description=f"openMotor, {len(grains)} grain(s): " + "; ".join(descs),
+    )
+
+    noz = body.get("nozzle") or {}
+    dt = _num(noz, "throat", source=src, field="data.nozzle")
+    de = _num(noz, "exit", source=src, field="data.nozzle")
+    eta = float(noz.get("efficiency", 1.0))
+    if not 0 < eta <= 1:
+        raise DesignError(f"efficiency must lie in (0, 1], got {eta:g}", source=src, field="data.nozzle.efficiency")
+    if de < dt:
+        raise DesignError(f"exit ({de:g} m) is smaller than throat ({dt:g} m)", source=src, field="data.nozzle.exit")
+    nozzle = m.Nozzle(throat_radius=0.5 * dt, exit_radius=0.5 * de, efficiency=eta)
+
+    prop = body.get("propellant") or {}
+    tabs_raw = prop.get("tabs") or []
+    if not tabs_raw:
+        raise DesignError("the propellant has no tabs", source=src, field="data.propellant.tabs")
+    rho = _num(prop, "density", source=src, field="data.propellant")
+    tabs = []
+    for i, t in enumerate(tabs_raw):
+        f = f"data.propellant.tabs[{i}]"
+        for key in ("a", "n", "k", "t", "m"):
+            _num(t, key, source=src, field=f, positive=key != "n")
+        n = float(t["n"])
+        if not 0 <= n < 1:
+            raise DesignError(f"n = {n:g}: n must lie in [0, 1) (n >= 1 makes the quasi-steady pressure undefined)", source=src, field=f + ".n")
+        if float(t["k"]) <= 1:
+            raise DesignError(f"k (gamma) must be > 1, got {t['k']}", source=src, field=f + ".k")
+        p_ref = m.P_REF_DEFAULT
+        tabs.append(
+            m.BurnRateTab(
+                a_ref=float(t["a"]) * p_ref**n,
+                n=n,
+                p_ref=p_ref,
+                p_min=float(t.get("minPressure", 0.0)),
+                p_max=float(t.get("maxPressure", math.inf)),
+            )
+        )
+    first = tabs_raw[0]
+    for i, t in enumerate(tabs_raw[1:], start=1):
+        for key in ("k", "t", "m"):
+            if not math.isclose(float(t[key]), float(first[key]), rel_tol=1e-9):
+                raise DesignError(
+                    f"tab {i} has {key} = {t[key]} but tab 0 has {first[key]}; one c* and gamma per propellant is supported",
+                    source=src,
+                    field=f"data.propellant.tabs[{i}].{key}",
+                )
+    law = m.BurnRateLaw(check_tabs(tabs, source=src, field="data.propellant.tabs"))
+    propellant = m.Propellant(
+        density=rho,
+        burn_rate=law,
+        cstar=ric_cstar(first),
+        gamma=float(first["k"]),
+        flame_temperature=float(first["t"]),
+        name=str(prop.get("name", "")),
+    )
+    amb = float(cfg.get("ambPressure", 101325.0))
+    path = Path(source) if source else None
+    if path is None:
+        name = propellant.name or "openMotor motor"
+    elif path.stem.lower() in _GENERIC_STEMS and path.resolve().parent.name:
+        name = path.resolve().parent.name
+    else:
+        name = path.stem
+    return m.Motor(
+        name=name,
+        propellant=propellant,
+        grain=grain,
+        nozzle=nozzle,
+        ambient_pressure=amb,
+        source=str(source),
+    )
+
+
+def load_ric(path) -> m.Motor:
+    """Read an openMotor ``.ric`` file into a Motor (tolerates its ``!!python/...`` tags)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DesignError("file not found", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignError(f"cannot read the file: {exc}", source=str(path)) from None
+    return parse_ric(read_yaml(text, source=str(path), loader=RicLoader), source=str(path))
