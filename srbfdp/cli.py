@@ -1,0 +1,301 @@
+"""The ``srbfdp`` command line: parse, call :mod:`srbfdp.pipeline`, print with rich.
+
+Errors are mapped to exit codes in one place, :func:`main`: a domain error prints one line on
+stderr and exits 2 (bad input or usage) or 1 (internal); ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from . import __version__
+from .errors import OptionError, SrbfdpError
+
+app = typer.Typer(
+    name="srbfdp",
+    help="Post-test analysis of solid rocket motor firings: case-breach diagnosis and prognosis.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+_STATE = {"debug": False}
+
+# ---- options shared by several commands (defined once) -------------------------------------
+MotorOpt = Annotated[Optional[Path], typer.Option("--motor", "-m", help="Motor design (.yaml or openMotor .ric). Default: the design beside the firing.")]
+OutDirOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Report folder. Default: reports/<firing stem>/.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Replace an existing report.")]
+TimeColOpt = Annotated[Optional[str], typer.Option("--time-col", help="Name of the time column.")]
+PressureColOpt = Annotated[Optional[str], typer.Option("--pressure-col", help="Name of the pressure column.")]
+ThrustColOpt = Annotated[Optional[str], typer.Option("--thrust-col", help="Name of the thrust column.")]
+TimeUnitOpt = Annotated[Optional[str], typer.Option("--time-unit", help="Unit of the time column (s, ms ...).")]
+PressureUnitOpt = Annotated[Optional[str], typer.Option("--pressure-unit", help="Unit of the pressure column (Pa, psi, bar, MPa ...).")]
+ThrustUnitOpt = Annotated[Optional[str], typer.Option("--thrust-unit", help="Unit of the thrust column (N, lbf, kN ...).")]
+GaugeOpt = Annotated[bool, typer.Option("--pressure-gauge", help="Pressure is gauge: add the ambient pressure.")]
+ThrustFileOpt = Annotated[Optional[Path], typer.Option("--thrust-file", help="Thrust in a separate file (time, thrust).")]
+DespikeOpt = Annotated[bool, typer.Option("--despike", help="Replace isolated DAQ spikes (Hampel filter).")]
+
+
+def _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, gauge, thrust_file, despike):
+    from .pipeline import ReaderOptions
+
+    return ReaderOptions(
+        time_col=time_col, pressure_col=pressure_col, thrust_col=thrust_col, time_unit=time_unit,
+        pressure_unit=pressure_unit, thrust_unit=thrust_unit, pressure_gauge=gauge,
+        thrust_path=str(thrust_file) if thrust_file else None, despike=despike,
+    )
+
+
+def parse_time(value: str | None, option: str) -> float | None:
+    """``8``, ``8s``, ``8 s``, ``250ms`` -> seconds (CONTRACT.md)."""
+    if value is None:
+        return None
+    from .units import to_si
+
+    try:
+        return to_si(value if not _is_number(value) else float(value), "time", what=option)
+    except SrbfdpError as exc:
+        raise OptionError(exc.message.split(": ", 1)[-1], field=option) from None
+
+
+def parse_length(value: str | None, option: str) -> float | None:
+    if value is None:
+        return None
+    from .units import to_si
+
+    try:
+        return to_si(value if not _is_number(value) else float(value), "length", what=option)
+    except SrbfdpError as exc:
+        raise OptionError(exc.message.split(": ", 1)[-1], field=option) from None
+
+
+def parse_speed(value: str | None, option: str) -> float | None:
+    if value is None:
+        return None
+    from .units import to_si
+
+    try:
+        return to_si(value if not _is_number(value) else float(value), "speed", what=option)
+    except SrbfdpError as exc:
+        raise OptionError(exc.message.split(": ", 1)[-1], field=option) from None
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _console(stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False)
+
+
+def _version_callback(value: bool):
+    if value:
+        print(f"srbfdp {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")] = False,
+    version: Annotated[bool, typer.Option("--version", callback=_version_callback, is_eager=True, help="Print the version.")] = False,
+):
+    """srbfdp: analyse static-fire traces of solid rocket motors for case breaches.
+
+    Example: srbfdp analyze sample_firings/forward_breach.csv
+    """
+    _STATE["debug"] = debug
+
+
+@app.command()
+def validate(motor: Annotated[Path, typer.Argument(help="Motor design file (.yaml or .ric).")]):
+    """Check a design file and print what was understood, with units.
+
+    Example: srbfdp validate configs/subscale-demo.yaml
+    """
+    from .io.design import describe_design
+    from .pipeline import load_motor
+
+    m = load_motor(motor)
+    print(describe_design(m))
+
+
+@app.command()
+def simulate(
+    motor: Annotated[Path, typer.Option("--motor", "-m", help="Motor design (.yaml or .ric).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Firing to write (.csv or .parquet); <stem>.truth.csv beside it.")],
+    duration: Annotated[Optional[str], typer.Option(help="Simulated span (e.g. 12, 12s). Default: burn + tail-off.")] = None,
+    rate: Annotated[float, typer.Option(help="Sampling rate [Hz].")] = 1000.0,
+    fault: Annotated[Optional[str], typer.Option(help="Fault site name from the design's fault_sites.")] = None,
+    onset: Annotated[Optional[str], typer.Option(help="Breach onset time (e.g. 3, 3s).")] = None,
+    initial_radius: Annotated[Optional[str], typer.Option(help="Hole radius at onset (e.g. 1mm). Default 1 mm.")] = None,
+    delay: Annotated[Optional[str], typer.Option(help="Heating delay before the hole grows. Default: heat law.")] = None,
+    erosion_rate: Annotated[Optional[str], typer.Option(help="Hole radius growth speed V [m/s] (e.g. 4mm/s). Default: heat law.")] = None,
+    erosion_exponent: Annotated[float, typer.Option(help="Pressure exponent M of the growth speed.")] = 0.0,
+    pressure_noise: Annotated[float, typer.Option(help="Pressure noise, fraction of the peak (e.g. 0.002).")] = 0.0,
+    thrust_noise: Annotated[float, typer.Option(help="Thrust noise, fraction of the peak.")] = 0.0,
+    process_noise: Annotated[float, typer.Option(help="Process noise of the SDE (relative); 0 = ODE.")] = 0.0,
+    seed: Annotated[Optional[int], typer.Option(help="Random seed.")] = None,
+    solver: Annotated[str, typer.Option(help="ode or self-consistent.")] = "ode",
+    force: ForceOpt = False,
+):
+    """Simulate a firing with the LDPM (optionally with a case breach) and write it.
+
+    Example: srbfdp simulate --motor configs/subscale-demo.yaml --out fw.csv --fault port_closure --onset 3 --delay 0.5 --erosion-rate 4mm/s
+    """
+    from .pipeline import simulate_to_file
+
+    spec = None
+    if fault is not None:
+        if onset is None:
+            raise OptionError("a fault needs --onset", field="--onset")
+        spec = {
+            "site": fault, "onset": parse_time(onset, "--onset"),
+            "initial_radius": parse_length(initial_radius, "--initial-radius") or 1e-3,
+            "delay": parse_time(delay, "--delay"), "erosion_rate": parse_speed(erosion_rate, "--erosion-rate"),
+            "erosion_exponent": erosion_exponent,
+        }
+    elif any(v is not None for v in (onset, delay, erosion_rate, initial_radius)):
+        raise OptionError("fault options need --fault SITE", field="--fault")
+    sim, m, truth = simulate_to_file(
+        motor, out, duration=parse_time(duration, "--duration"), rate=rate, fault=spec,
+        pressure_noise=pressure_noise, thrust_noise=thrust_noise, process_noise=process_noise, seed=seed,
+        solver=solver, force=force,
+    )
+    c = _console()
+    c.print(f"wrote {out} ({sim.time.size} samples, {sim.time[-1]:.2f} s) and {truth.name}")
+    c.print(f"peak pressure {sim.pressure.max() / 1e6:.3f} MPa ({sim.pressure.max() / 6894.757:.0f} psi), "
+            f"burnout {sim.burnout_s if sim.burnout_s is None else round(sim.burnout_s, 3)} s, "
+            f"max hole area {sim.hole_area.max() * 1e6:.1f} mm^2")
+
+
+@app.command()
+def analyze(
+    firing: Annotated[Path, typer.Argument(help="Firing file (.csv or .parquet).")],
+    motor: MotorOpt = None,
+    out: OutDirOpt = None,
+    force: ForceOpt = False,
+    method: Annotated[str, typer.Option(help="dynamic or quasi-steady Algorithm C.")] = "dynamic",
+    calibrate_on: Annotated[Optional[list[Path]], typer.Option("--calibrate-on", help="Nominal firing(s) of the same motor to calibrate on.")] = None,
+    calibrate_until: Annotated[Optional[str], typer.Option(help="Calibrate on this firing's own start, up to TIME.")] = None,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+):
+    """Reconstruct the hole area (Algorithm C), find a breach, tell the fault mode, write a report.
+
+    Example: srbfdp analyze sample_firings/forward_breach.csv
+    """
+    from .pipeline import analyze as run_analyze
+
+    if calibrate_on and calibrate_until:
+        raise OptionError("use either --calibrate-on or --calibrate-until, not both", field="--calibrate-until")
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    with _Stages(firing) as stages:
+        run = run_analyze(
+            firing, motor_path=motor, out=out, force=force, method=method, calibrate_on=calibrate_on,
+            calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, progress=stages,
+        )
+    _print_analysis(run)
+
+
+class _Stages:
+    """A rich status line that names the stage of a long analysis (only for big files)."""
+
+    def __init__(self, path: Path):
+        self.big = path.exists() and path.stat().st_size > 5_000_000 and sys.stderr.isatty()
+        self.status = None
+
+    def __enter__(self):
+        if self.big:
+            self.status = _console(stderr=True).status("starting")
+            self.status.__enter__()
+        return self
+
+    def __call__(self, stage: str):
+        if self.status is not None:
+            self.status.update(stage)
+
+    def __exit__(self, *exc):
+        if self.status is not None:
+            self.status.__exit__(*exc)
+        return False
+
+
+def _print_analysis(run) -> None:
+    from rich.table import Table
+
+    r = run.result
+    b = r.breach
+    c = _console()
+    t = Table(title=f"srbfdp analyze: {Path(r.firing.source).name}", show_header=False)
+    t.add_row("motor", f"{r.motor_name}")
+    t.add_row("burn", f"ignition {r.ignition_s:.3f} s, web burnout {r.burnout_s:.3f} s")
+    if b.detected:
+        t.add_row("verdict", f"CASE BREACH at {b.onset_s:.3f} s" + (f" ({b.site})" if b.site else ""))
+        t.add_row("max hole area", f"{b.max_hole_area_m2 * 1e6:.1f} mm^2 ({b.max_hole_area_m2 / 6.4516e-4:.4f} in^2) at {b.time_of_max_s:.2f} s")
+    else:
+        t.add_row("verdict", "no breach detected")
+    t.add_row("fault mode", f"{r.fault_mode}: {r.fault_mode_reason}")
+    if r.total_impulse_Ns is not None:
+        t.add_row("total impulse", f"{r.total_impulse_Ns:.0f} N s ({r.total_impulse_Ns / 4.4482216:.0f} lbf s)")
+    cal = r.calibration
+    t.add_row("calibration", f"{cal.get('source')}: burn-rate x{cal.get('burn_rate_scale', 1):.4f}, flow x{cal.get('flow_scale', 1):.4f}")
+    if run.report is not None:
+        t.add_row("report", str(run.report))
+    c.print(t)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: run the app and map errors to exit codes (the one place that does)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    try:
+        app(args=args, prog_name="srbfdp", standalone_mode=False)
+    except SrbfdpError as exc:
+        if debug:
+            raise
+        print(f"srbfdp: error: {exc.one_line()}", file=sys.stderr)
+        return exc.exit_code
+    except typer.Exit as exc:
+        return exc.exit_code
+    except SystemExit as exc:  # click may raise it for --help
+        return int(exc.code or 0)
+    except KeyboardInterrupt:
+        print("srbfdp: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # click usage errors and the unexpected
+        import click
+
+        if isinstance(exc, click.exceptions.Abort):
+            return 1
+        if isinstance(exc, click.ClickException):
+            if debug:
+                raise
+            msg = exc.format_message().replace("\n", " ")
+            print(f"srbfdp: error: {msg}", file=sys.stderr)
+            return exc.exit_code
+        if debug:
+            raise
+        print(f"srbfdp: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def run() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    run()

@@ -1,0 +1,1 @@
+"""Diagnosis: Algorithm C reconstruction, calibration, onset detection, fault mode, thrust."""

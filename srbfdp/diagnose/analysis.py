@@ -1,0 +1,202 @@
+"""The analysis of one firing: calibration, Algorithm C, onset, fault mode, thrust decomposition.
+
+A pure library call on arrays and a :class:`~srbfdp.motor.Motor`; it reads and writes nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import FiringFileError, OptionError
+from ..motor import FaultSite, Motor
+from ..results import AnalysisResult, Breach, Firing, ThrustDecomposition
+from . import calibration as cal
+from . import faultmode, onset
+from . import reconstruct as rc
+
+
+@dataclass(frozen=True)
+class AnalyzeOptions:
+    method: str = "dynamic"  # dynamic | quasi-steady
+    calibrate_until: float | None = None  # [s]
+    kappa: float | None = None
+    delta: float = onset.DEFAULT_DELTA
+    threshold: float = onset.DEFAULT_THRESHOLD
+    web_calibration: bool = True
+
+
+def check_ignition(firing: Firing, motor: Motor) -> None:
+    """A firing must show a burn: the pressure must rise clearly above ambient."""
+    p = firing.pressure
+    pa = motor.ambient_pressure
+    p_max = float(np.nanmax(p))
+    if p_max < max(2.0 * pa, pa + 2.0e5):
+        raise FiringFileError(
+            f"no ignition found: the peak pressure is {p_max / 1e6:.3f} MPa absolute, close to ambient "
+            f"({pa / 1e6:.3f} MPa); check the pressure column and its unit (gauge readings need --pressure-gauge)",
+            source=firing.source, field=firing.columns.get("pressure"),
+        )
+
+
+def analyze_firing(
+    firing: Firing, motor: Motor, options: AnalyzeOptions = AnalyzeOptions(), *, nominal: list[Firing] | None = None,
+) -> AnalysisResult:
+    """Analyse a firing against its design (CONTRACT.md ``analyze``).
+
+    Parameters
+    ----------
+    firing : Firing
+        The measured traces, SI.
+    motor : Motor
+        The nominal design.
+    options : AnalyzeOptions
+        Method and detector settings.
+    nominal : list of Firing, optional
+        Nominal firings of the same motor to calibrate on (``--calibrate-on``); else the
+        firing's own start is taken as nominal up to ``calibrate_until``.
+    """
+    if options.method not in ("dynamic", "quasi-steady"):
+        raise OptionError(f"unknown method {options.method!r}; use dynamic or quasi-steady", field="--method")
+    check_ignition(firing, motor)
+    t, p, F = firing.time, firing.pressure, firing.thrust
+    window = rc.find_burn_window(t, p, motor.ambient_pressure)
+    if options.calibrate_until is not None and not (window.ignition < options.calibrate_until <= t[-1]):
+        raise OptionError(
+            f"{options.calibrate_until:g} s is outside the burn ({window.ignition:.3g}-{window.burnout:.3g} s)",
+            field="--calibrate-until",
+        )
+    notes: list[str] = list(firing.notes)
+    calib = _calibration(firing, motor, window, options, nominal)
+    notes.extend(calib.notes)
+    rec = rc.reconstruct(
+        t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
+        flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma,
+    )
+    h, _ = rc.uniform_step(t)
+    burn_time = window.burnout - window.ignition
+    block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
+    s_t0 = motor.nozzle.throat_area
+    cal_sigma = np.abs(rec.effective_throat_area) * (calib.flow_scale_sigma or 0.0)
+    det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
+                             delta=options.delta, threshold=options.threshold)
+    # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
+    det_neg = onset.detect_onset(t, -rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
+                                 delta=options.delta, threshold=options.threshold)
+    anomaly = det.detected or det_neg.detected
+    sign = 1.0 if det.detected else -1.0
+    on = det.onset_s if det.detected else det_neg.onset_s
+
+    by_dir = None
+    if F is not None:
+        k_f = calib.thrust_scale or 1.0
+        by_dir = {
+            d: cal.thrust_throat(t, p, F, motor, rec.effective_throat_area, axial_sign=s) / k_f
+            for d, s in (("radial", 0.0), ("forward", -1.0), ("aft", 1.0))
+        }
+    fm = faultmode.classify(
+        t, rec.effective_throat_area, rec.nozzle_throat_area, by_dir, anomaly=anomaly, onset_s=on, active=rec.active,
+        block_s=block, sites=motor.fault_sites, throat_area0=s_t0, excess_sign=sign,
+    )
+    site = _site(motor, fm.site)
+    detected = det.detected and fm.mode in ("case_breach", "undetermined")
+    if fm.mode == "nozzle_anomaly" and by_dir is not None:
+        # the throat changed: read the hole against the throat the load cell sees
+        rec = rc.reconstruct(
+            t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
+            flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma,
+            throat=rc.savgol_smooth(t, by_dir["radial"], block),
+        )
+        det2 = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
+                                  delta=options.delta, threshold=options.threshold)
+        detected = det2.detected
+        notes.append("nozzle anomaly: the hole area is read against the thrust-derived throat")
+    if fm.mode == "undetermined" and len(motor.fault_sites) > 1:
+        notes.append("several fault sites and no thrust: the breached site cannot be told")
+    hole = np.where(rec.active | (t > window.burnout), rec.hole_area, 0.0)
+    if not detected:
+        site_for_thrust = None
+    else:
+        site_for_thrust = site
+    thrust = _thrust(motor, t, p, rec, F, site_for_thrust, calib, detected)
+    i_max = int(np.argmax(np.where(rec.active, hole, -np.inf))) if rec.active.any() else 0
+    breach = Breach(
+        detected=bool(detected),
+        onset_s=(det.onset_s if detected else None),
+        max_hole_area_m2=float(max(hole[i_max], 0.0)) if rec.active.any() else 0.0,
+        time_of_max_s=float(t[i_max]) if detected else None,
+        site=(site.name if (detected and site is not None) else None),
+        site_confidence=(fm.site_confidence if detected else None),
+        site_scores=fm.site_scores if detected else {},
+        detector={**det.as_dict(), "overpressure_alarm_s": det_neg.alarm_s, "fault_mode_chi2": fm.chi2},
+    )
+    if F is not None:
+        sel = (t >= window.ignition) & (t <= window.action_end)
+        impulse = float(np.trapezoid(F[sel], t[sel]))
+    else:
+        sel = (t >= window.ignition) & (t <= window.action_end)
+        impulse = float(np.trapezoid(thrust.axial_model[sel], t[sel]))
+        notes.append("total impulse from the thrust model (no thrust measured)")
+    if not (window.settled > window.ignition or window.ignition > t[0]):
+        notes.append("the record starts during the burn: the web burned before it is not known")
+    return AnalysisResult(
+        firing=firing, motor_name=motor.name, motor_source=motor.source, method=options.method,
+        reconstruction=replace(rec, hole_area=hole),
+        thrust=thrust, breach=breach, fault_mode=fm.mode, fault_mode_reason=fm.reason,
+        ignition_s=window.ignition, burnout_s=window.burnout, total_impulse_Ns=impulse,
+        calibration=calib.as_dict(), notes=tuple(notes),
+        inputs={"method": options.method, "calibrate_until_s": options.calibrate_until,
+                "detector_delta": options.delta, "detector_threshold": options.threshold,
+                "calibrate_on": [n.source for n in nominal] if nominal else []},
+    )
+
+
+def _site(motor: Motor, name: str | None) -> FaultSite | None:
+    if name is None:
+        return motor.fault_sites[0] if len(motor.fault_sites) == 1 else None
+    for s in motor.fault_sites:
+        if s.name == name:
+            return s
+    return None
+
+
+def _calibration(firing, motor, window, options, nominal):
+    if nominal:
+        cals = []
+        for nf in nominal:
+            check_ignition(nf, motor)
+            w = rc.find_burn_window(nf.time, nf.pressure, motor.ambient_pressure)
+            cals.append(cal.calibrate(nf.time, nf.pressure, motor, w, thrust=nf.thrust, method=options.method,
+                                      whole_burn=True, source=f"nominal firing {nf.source}",
+                                      use_web=options.web_calibration))
+        k = float(np.mean([c.flow_scale for c in cals]))
+        spread = float(np.std([c.flow_scale for c in cals]) / k) if len(cals) > 1 else 0.0
+        sig = float(np.hypot(np.mean([c.flow_scale_sigma or 0.0 for c in cals]), spread))
+        kf = [c.thrust_scale for c in cals if c.thrust_scale is not None]
+        # the burn-rate scale of this firing's own web still applies (same motor, another day)
+        f_a, note = cal.web_burn_rate_scale(firing.time, firing.pressure, motor, window) if options.web_calibration else (1.0, None)
+        return cal.Calibration(
+            burn_rate_scale=f_a, flow_scale=k, flow_scale_sigma=sig,
+            thrust_scale=float(np.mean(kf)) if kf and firing.thrust is not None else None,
+            source="; ".join(c.source for c in cals), window_s=None,
+            notes=tuple(n for c in cals for n in c.notes) + ((note,) if note else ()),
+            details={"per_firing": [c.as_dict() for c in cals]},
+        )
+    return cal.calibrate(
+        firing.time, firing.pressure, motor, window, thrust=firing.thrust, until=options.calibrate_until,
+        method=options.method, source="self" if options.calibrate_until is None else f"self until {options.calibrate_until:g} s",
+        use_web=options.web_calibration,
+    )
+
+
+def _thrust(motor, t, p, rec, F, site, calib, detected) -> ThrustDecomposition:
+    from ..model.ldpm import thrust_components
+
+    s_h = np.maximum(rec.hole_area, 0.0) if detected else np.zeros_like(rec.hole_area)
+    f_noz, f_hole, _ = thrust_components(motor, p, rec.nozzle_throat_area, s_h, site)
+    k_f = calib.thrust_scale or 1.0
+    f_noz = f_noz * k_f  # the nominal eta*s_t the load cell showed
+    sign = site.axial_sign if site is not None else 0.0
+    return ThrustDecomposition(time=t, nozzle=f_noz, hole=f_hole, axial_model=f_noz + sign * f_hole,
+                               measured=F, site=site.name if site is not None else None)

@@ -1,0 +1,170 @@
+"""Calibration of the nominal baseline before a breach is read (MODEL.md, end of Algorithm C).
+
+A 1 % error in any of eta, c*, a, rho_p goes straight into s_h = s_et - s_t, and real designs
+miss real motors by more. Two corrections are made, both recorded in ``summary.json``:
+
+- **burn-rate scale** f_a from the web: the web burned between ignition and web burnout is the
+  design's web thickness, so ``f_a = web / integral r_b(p) dt`` over the measured burn. This
+  holds with a breach too (the hole lowers p and so r_b, and the integral sees that).
+- **flow scale** k, the nominal ratio s_et/s_t (the paper's pre-fault normalisation): the median
+  of s_et/s_t over a window where the motor is taken as nominal: this firing before
+  ``--calibrate-until`` (default: the first 15 % of the burn after the ignition transient), or
+  the whole burn of a nominal firing of the same motor (``--calibrate-on``).
+- with thrust, the **thrust scale** k_F, the nominal ratio of the thrust-derived throat
+  F/(eta C_F p) to the law's throat over the same window (eta s_t is what thrust gives).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..motor import Motor
+from ..physics import burn
+from . import reconstruct as rc
+
+#: Default calibration window: this fraction of the burn after the ignition transient.
+DEFAULT_SELF_FRACTION = 0.15
+#: Web calibration is applied only within this range of f_a (else the burnout is not credible).
+WEB_SCALE_RANGE = (0.6, 1.6)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    burn_rate_scale: float = 1.0  # f_a on a_ref [-]
+    flow_scale: float = 1.0  # k = nominal s_et/s_t [-]
+    flow_scale_sigma: float | None = None  # relative one-sigma of k
+    thrust_scale: float | None = None  # k_F = nominal s_t(thrust)/s_t(law) [-]
+    source: str = "none"
+    window_s: tuple[float, float] | None = None
+    notes: tuple[str, ...] = ()
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "source": self.source,
+            "window_s": list(self.window_s) if self.window_s else None,
+            "burn_rate_scale": self.burn_rate_scale,
+            "flow_scale": self.flow_scale,
+            "flow_scale_sigma": self.flow_scale_sigma,
+            "thrust_scale": self.thrust_scale,
+            "meaning": {
+                "burn_rate_scale": "factor applied to the design's a_ref (from web / integral of r_b dt)",
+                "flow_scale": "nominal s_et/s_t; the design's a*rho_p*c*/s_t product is off by this factor",
+                "thrust_scale": "nominal F/(eta C_F p s_t); eta*s_t from thrust vs the design's",
+            },
+            "notes": list(self.notes),
+            **self.details,
+        }
+
+
+def web_burn_rate_scale(t, p, motor: Motor, window: rc.BurnWindow) -> tuple[float, str | None]:
+    """f_a = web / integral_{ignition}^{burnout} r_b(p) dt [-], and a note when not applied."""
+    sel = (t >= window.ignition) & (t <= window.burnout)
+    if sel.sum() < 5:
+        return 1.0, "web calibration skipped: too few samples between ignition and burnout"
+    R = burn.web_from_pressure(t[sel], np.maximum(p[sel], 0.0), motor.propellant.burn_rate)
+    if R[-1] <= 0:
+        return 1.0, "web calibration skipped: no burn found"
+    f = motor.grain.web_thickness / float(R[-1])
+    lo, hi = WEB_SCALE_RANGE
+    if not lo <= f <= hi:
+        return 1.0, (
+            f"web calibration not applied: it asks for a burn-rate factor of {f:.3f}, outside {lo}-{hi};"
+            " the burnout in the data does not match the design's web"
+        )
+    return f, None
+
+
+def thrust_throat(t, p, thrust, motor: Motor, s_et=None, axial_sign: float = 0.0):
+    """Nozzle throat read from the load cell [m2]: s_t = (F/p - sign C_Fh s_et)/(eta C_F - sign C_Fh).
+
+    From F = eta C_F p s_t + sign C_Fh p (s_et - s_t) (MODEL.md, 'When thrust is measured'):
+    the axial part of a sonic hole jet (C_Fh = C_F at eps = 1) is taken off when the
+    hypothesis is a forward (sign -1) or aft (+1) jet. C_F depends on eps = A_e/s_t, so two
+    fixed-point passes are made (C_F changes by < 0.1 % per % of throat).
+    """
+    from ..physics import gas
+
+    pr = motor.propellant
+    p = np.maximum(np.asarray(p, dtype=float), 1.0)
+    F = np.asarray(thrust, dtype=float)
+    eta = motor.nozzle.efficiency
+    cf_h = gas.thrust_coefficient(pr.gamma, np.ones_like(p), p, motor.ambient_pressure)
+    s_t = np.full_like(p, motor.nozzle.throat_area)
+    s_et = np.zeros_like(p) if s_et is None else np.asarray(s_et, dtype=float)
+    for _ in range(3):
+        eps = np.maximum(motor.nozzle.exit_area / np.maximum(s_t, 1e-12), 1.0)
+        cf = gas.thrust_coefficient(pr.gamma, eps, p, motor.ambient_pressure)
+        s_t = (F / p - axial_sign * cf_h * s_et) / (eta * cf - axial_sign * cf_h)
+    return s_t
+
+
+def calibrate(
+    t, p, motor: Motor, window: rc.BurnWindow, *, thrust=None, until: float | None = None,
+    method: str = "dynamic", whole_burn: bool = False, source: str = "self", use_web: bool = True,
+) -> Calibration:
+    """Burn-rate, flow and thrust scales from a window of a firing taken as nominal.
+
+    Parameters
+    ----------
+    t, p : array_like
+        Time [s], absolute pressure [Pa].
+    until : float, optional
+        End of the nominal window [s] on the firing's clock. Default: the first 15 % of the
+        burn after the ignition transient (or the whole burn when ``whole_burn``).
+    whole_burn : bool
+        Take the whole burn as nominal (a sister firing).
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    notes: list[str] = []
+    f_a, note = web_burn_rate_scale(t, p, motor, window) if use_web else (1.0, None)
+    if note:
+        notes.append(note)
+    burn_time = window.burnout - window.ignition
+    t0 = window.settled
+    if whole_burn:
+        t1 = window.burnout - 0.03 * burn_time
+    elif until is not None:
+        t1 = float(until)
+    else:
+        t1 = t0 + DEFAULT_SELF_FRACTION * burn_time
+    rec = rc.reconstruct(t, p, motor, window, method=method, burn_rate_scale=f_a)
+    ratio = rec.effective_throat_area / rec.nozzle_throat_area
+    sel = (t >= t0) & (t <= t1) & rec.active & np.isfinite(ratio)
+    if sel.sum() < 3:
+        # short records (or --calibrate-until at the start): widen to the first samples of the burn
+        sel = rec.active & np.isfinite(ratio)
+        idx = np.flatnonzero(sel)[: max(3, int(0.1 * sel.sum()))]
+        sel = np.zeros_like(sel)
+        sel[idx] = True
+        notes.append("calibration window too short: the first burning samples were used")
+        if sel.sum() < 3:
+            return Calibration(source="none", notes=tuple(notes + ["no burning samples to calibrate on"]))
+    k = float(np.median(ratio[sel]))
+    h, _ = rc.uniform_step(t)
+    n_eff = max(sel.sum() * h / max(rc.hole_smoothing_window(h, burn_time), h), 1.0)
+    k_sigma = float(rc.robust_sigma(ratio[sel]) / k / np.sqrt(n_eff))
+    # a slow drift inside the window is model error too: add half the change across it
+    tt = t[sel]
+    if tt.size > 5 and tt[-1] > tt[0]:
+        slope = np.polyfit(tt - tt[0], ratio[sel], 1)[0]
+        k_sigma = float(np.hypot(k_sigma, 0.5 * abs(slope) * (tt[-1] - tt[0]) / k))
+    k_f = None
+    if thrust is not None:
+        s_tf = thrust_throat(t, p, thrust, motor)
+        r_f = s_tf / rec.nozzle_throat_area
+        good = sel & np.isfinite(r_f)
+        if good.sum() >= 3:
+            k_f = float(np.median(r_f[good]))
+    return Calibration(
+        burn_rate_scale=f_a, flow_scale=k, flow_scale_sigma=k_sigma, thrust_scale=k_f, source=source,
+        window_s=(float(t[sel][0]), float(t[sel][-1])), notes=tuple(notes),
+    )
+
+
+def with_source(cal: Calibration, source: str) -> Calibration:
+    return replace(cal, source=source)

@@ -1,0 +1,268 @@
+"""Algorithm C: the hole area from a pressure trace (paper Sec. 6; MODEL.md 'Algorithm C').
+
+Steps, each vectorised over the samples:
+
+1. nozzle throat s_t(t) from the ablation law integrated with the measured p(t) (Eq. 21 form);
+2. web R(t) = integral a p^n dt from ignition;
+3. S_b(t) = f(R(t)) and V(t) = V0 + integral f dR;
+4. effective throat s_et from the mass balance, quasi-steady (the paper)
+   ``s_et = c* rho_p S_b r_b / p`` or dynamic (keeps the gas storage)
+   ``s_et = c* [(rho_p - rho) S_b r_b - V/(kappa R_g T0) dp/dt] / p``;
+5. s_h = s_et / k - s_t, with k the calibration of the nominal flow (the pre-fault ratio
+   s_et / s_t, see :mod:`srbfdp.diagnose.calibration`).
+
+The hole-area band (``hole_area_lo/hi``) is +-2 sigma with sigma^2 the sum of
+(a) the measurement noise of s_h, estimated from the scatter of the raw s_h about its smoothed
+course (a robust MAD over a moving window) reduced by the smoothing window's sqrt(N);
+(b) the calibration uncertainty sigma_k of the flow scale k times s_et (the scatter of the
+calibration window over its effective sample count, or the design's ``uncertainty`` when the
+flow scale was not calibrated); (c) the throat uncertainty (design ``uncertainty.throat_radius``,
+doubled for the area).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from ..motor import Motor
+from ..physics import ablation, burn
+from ..results import Reconstruction
+
+
+@dataclass(frozen=True)
+class BurnWindow:
+    """Times that bound the analysis [s]."""
+
+    ignition: float  # first time p exceeds p_a + 10 % of (p_max - p_a)
+    settled: float  # end of the ignition transient (p within 10 % of its running plateau)
+    burnout: float  # web burnout: the steepest pressure fall after the peak
+    action_end: float  # last time p exceeds p_a + 10 % of (p_max - p_a)
+    i_ignition: int
+    i_burnout: int
+
+
+def uniform_step(t: np.ndarray) -> tuple[float, bool]:
+    """Median step [s] and whether the sampling is uniform within 1 %."""
+    dt = np.diff(t)
+    h = float(np.median(dt))
+    return h, bool(np.all(np.abs(dt - h) <= 0.01 * h))
+
+
+def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
+    """Savitzky-Golay smoothing (or derivative) of y(t) with a window in seconds.
+
+    Irregular sampling is resampled onto a uniform grid of the median step first and the
+    result interpolated back. Returns an array like ``y``.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    h, uniform = uniform_step(t)
+    if uniform:
+        tu, yu = t, y
+    else:
+        tu = np.arange(t[0], t[-1] + 0.5 * h, h)
+        yu = np.interp(tu, t, y)
+    n = int(round(window_s / h))
+    n = max(n | 1, order + 3 if (order + 3) % 2 else order + 4)
+    if n > yu.size:
+        n = yu.size if yu.size % 2 else yu.size - 1
+    if n <= order:
+        out = np.gradient(yu, tu) if deriv else yu
+    else:
+        out = savgol_filter(yu, n, order, deriv=deriv, delta=h, mode="interp")
+    return out if uniform else np.interp(t, tu, out)
+
+
+def find_burn_window(t: np.ndarray, p: np.ndarray, ambient_pressure: float) -> BurnWindow:
+    """Ignition, end of the ignition transient, web burnout and end of action [s].
+
+    Ignition and the end of action use the 10 % level of (p_max - p_a), the usual convention
+    for action time. Web burnout is the steepest fall of the (lightly smoothed) pressure after
+    the last time the pressure was above 50 % of its maximum: after burnout the chamber blows
+    down exponentially, so the fall is fastest right at burnout.
+    """
+    h, _ = uniform_step(t)
+    span = t[-1] - t[0]
+    ps = savgol_smooth(t, p, max(5 * h, span / 400))
+    p_max = float(np.max(ps))
+    level = ambient_pressure + 0.1 * (p_max - ambient_pressure)
+    above = np.flatnonzero(ps > level)
+    i_ign = int(above[0]) if above.size else 0
+    i_end = int(above[-1]) if above.size else t.size - 1
+    # end of the ignition transient: first time p reaches 90 % of the running max of the next 10 % of the burn
+    half = np.flatnonzero(ps > ambient_pressure + 0.5 * (p_max - ambient_pressure))
+    i_half_last = int(half[-1]) if half.size else i_end
+    i_half_first = int(half[0]) if half.size else i_ign
+    dp = savgol_smooth(t, p, max(5 * h, span / 200), deriv=1)
+    j0 = max(i_half_last - max(3, int(0.02 * (i_end - i_ign))), i_ign)
+    j1 = min(i_end + 1, t.size)
+    i_bo = j0 + int(np.argmin(dp[j0:j1])) if j1 > j0 else i_end
+    # settled: the rise rate has fallen below 10 %/(1 % of the burn), i.e. p is on its plateau
+    burn = max(t[i_bo] - t[i_ign], h)
+    rate_lim = 0.1 * p_max / (0.01 * burn) * 0.1
+    after = np.flatnonzero((np.arange(t.size) >= i_half_first) & (dp < rate_lim))
+    i_set = int(after[0]) if after.size else i_half_first
+    i_set = min(i_set, i_bo)
+    return BurnWindow(
+        ignition=float(t[i_ign]), settled=float(t[i_set]), burnout=float(t[i_bo]), action_end=float(t[i_end]),
+        i_ignition=i_ign, i_burnout=i_bo,
+    )
+
+
+def derivative_window(motor: Motor, step: float, burn_time: float) -> float:
+    """Savitzky-Golay window for dp/dt [s], chosen from the chamber time and the sampling step.
+
+    The storage term contributes tau0 * (dp/dt)/p to s_et/s_t. A quadratic SG derivative over N
+    samples of width W has noise ~ sqrt(12) sigma_p / (W sqrt(N)); asking it to add no more
+    than the pressure noise itself to s_et gives W^1.5 >= sqrt(12) tau0 sqrt(step). The window is
+    that, at least 7 samples, at most 2 % of the burn.
+    """
+    pr = motor.propellant
+    tau0 = motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * np.sqrt(pr.rgt0))
+    w = (np.sqrt(12.0) * tau0 * np.sqrt(step)) ** (2.0 / 3.0)
+    return float(np.clip(w, 7 * step, max(7 * step, 0.02 * burn_time)))
+
+
+def hole_smoothing_window(step: float, burn_time: float) -> float:
+    """Window over which the hole area is smoothed [s]: 0.5 % of the burn, at least 7 samples.
+
+    A breach grows over seconds; half a percent of the burn resolves that growth while it
+    averages the sample noise of s_h down by sqrt(N).
+    """
+    return float(max(7 * step, 0.005 * burn_time))
+
+
+def effective_throat(
+    t, p, motor: Motor, web, burn_area, free_volume, *, method: str = "dynamic", kappa: float | None = None,
+    burn_rate_scale: float = 1.0, dp_window: float | None = None,
+):
+    """Effective discharge area s_et [m2] from the mass balance (Algorithm C step 4).
+
+    quasi-steady: ``s_et = c* rho_p S_b r_b / p`` (= a rho_p c* S_b / p^(1-n), the paper);
+    dynamic: ``s_et = c* [(rho_p - rho) S_b r_b - V/(kappa R_g T0) dp/dt] / p`` with rho = p/(R_g T0).
+
+    Parameters
+    ----------
+    t : array_like
+        Time. [s]
+    p : array_like
+        Chamber pressure. [Pa]
+    web, burn_area, free_volume : array_like
+        R [m], S_b [m2], V [m3] along the samples.
+    kappa : float, optional
+        Storage coefficient between 1 (isothermal) and gamma (adiabatic); default gamma,
+        as in Eq. 20 (the LDPM's energy equation makes fast changes adiabatic).
+    """
+    pr = motor.propellant
+    p = np.maximum(np.asarray(p, dtype=float), 1.0)
+    rb = pr.burn_rate.rate(p) * burn_rate_scale
+    gen = burn_area * rb
+    if method == "quasi-steady":
+        return pr.cstar * pr.density * gen / p
+    if method != "dynamic":
+        raise ValueError(f"unknown method {method!r}")
+    k = pr.gamma if kappa is None else kappa
+    rho = p / pr.rgt0
+    h, _ = uniform_step(np.asarray(t))
+    dpdt = savgol_smooth(t, p, dp_window or 7 * h, deriv=1)
+    return pr.cstar * ((pr.density - rho) * gen - free_volume / (k * pr.rgt0) * dpdt) / p
+
+
+def robust_sigma(x: np.ndarray) -> float:
+    """1.4826 * MAD: the standard deviation of Gaussian samples, robust to outliers."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(x - np.median(x))))
+
+
+def reconstruct(
+    t, p, motor: Motor, window: BurnWindow, *, method: str = "dynamic", kappa: float | None = None,
+    burn_rate_scale: float = 1.0, flow_scale: float = 1.0, flow_scale_sigma: float | None = None,
+    throat: np.ndarray | None = None,
+) -> Reconstruction:
+    """Run Algorithm C on a measured trace; see the module docstring for the steps and the band.
+
+    Parameters
+    ----------
+    t, p : array_like
+        Time [s] and absolute chamber pressure [Pa], strictly increasing time.
+    motor : Motor
+        Nominal design.
+    window : BurnWindow
+        From :func:`find_burn_window`.
+    burn_rate_scale : float
+        Factor on the design's burn-rate coefficient (web calibration). [-]
+    flow_scale : float
+        k: the nominal ratio s_et/s_t the calibration found; s_et is divided by it. [-]
+    flow_scale_sigma : float, optional
+        One-sigma relative uncertainty of k. Default: the design's a, c*, rho_p uncertainties
+        in quadrature.
+    throat : array_like, optional
+        Nozzle throat area to subtract instead of the ablation law's [m2] (e.g. read from thrust).
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    pr = motor.propellant
+    h, _ = uniform_step(t)
+    burn_time = max(window.burnout - window.ignition, 10 * h)
+    law = pr.burn_rate.scaled(burn_rate_scale) if burn_rate_scale != 1.0 else pr.burn_rate
+    started = t >= window.ignition
+    p_burn = np.where(started, np.maximum(p, 0.0), 0.0)
+    web = np.where(started, burn.web_from_pressure(t, p_burn, law), 0.0)
+    web = np.minimum(web, motor.grain.web_thickness * (1 + 1e-9))
+    s_b = motor.grain.burn_area(web)
+    vol = motor.grain.free_volume(web)
+    r_t = ablation.radius_from_pressure(t, p_burn, motor.nozzle.throat_radius, motor.nozzle.ablation)
+    s_t_law = np.pi * r_t**2
+    s_t = s_t_law if throat is None else np.asarray(throat, dtype=float)
+    w_dp = derivative_window(motor, h, burn_time)
+    s_et_raw = effective_throat(t, p, motor, web, s_b, vol, method=method, kappa=kappa,
+                                burn_rate_scale=burn_rate_scale, dp_window=w_dp)
+    s_et = s_et_raw / flow_scale
+    s_h_raw = s_et - s_t
+    w_h = hole_smoothing_window(h, burn_time)
+    s_h = savgol_smooth(t, s_h_raw, w_h, order=2)
+    # the tail-off knee is excluded: within a few derivative windows of burnout the smoothed
+    # dp/dt and the web integral mix the burning and the blow-down regimes
+    t_end = window.burnout - max(0.01 * burn_time, 3.0 * w_dp, 5.0 * h)
+    active = (t >= window.settled) & (t <= t_end) & (web < 0.995 * motor.grain.web_thickness)
+    # (a) noise: local robust scatter of the raw s_h about the smoothed one, over the window count
+    n_w = max(w_h / h, 1.0)
+    resid = s_h_raw - s_h
+    sig_noise = robust_sigma(resid[active]) / np.sqrt(n_w) if active.any() else 0.0
+    # (b) calibration of the flow scale, (c) throat
+    unc = motor.uncertainty
+    if flow_scale_sigma is None:
+        flow_scale_sigma = float(np.sqrt(unc.a_ref**2 + unc.cstar**2 + unc.density**2 + unc.burn_area**2))
+    sig = np.sqrt(sig_noise**2 + (s_et * flow_scale_sigma) ** 2 + (s_t * 2 * unc.throat_radius) ** 2)
+    # Outside the burn the mass balance says nothing about the hole: 0 before the chamber has
+    # settled (no breach is read into the ignition transient), and the last burning value held
+    # through the tail-off (a hole does not close; it cannot grow much in the blow-down).
+    s_h, sig = _hold_outside(t, s_h, sig, active, window)
+    p_model = burn.quasi_steady_pressure(s_b, s_t, law, pr.density, pr.cstar / flow_scale)
+    p_model = np.where(s_b > 0, np.maximum(p_model, motor.ambient_pressure), motor.ambient_pressure)
+    return Reconstruction(
+        time=t, pressure=p, web=web, burn_area=s_b, free_volume=vol, nozzle_throat_area=s_t,
+        effective_throat_area=s_et, hole_area=s_h,
+        hole_area_lo=s_h - 2 * sig, hole_area_hi=s_h + 2 * sig, pressure_model=p_model,
+        method=method, active=active,
+    )
+
+
+def _hold_outside(t, s_h, sig, active, window: BurnWindow):
+    sig = np.broadcast_to(sig, s_h.shape).copy()
+    out = s_h.copy()
+    if not active.any():
+        return np.zeros_like(s_h), sig
+    before = t < window.settled
+    out[before] = 0.0
+    last = int(np.flatnonzero(active)[-1])
+    after = np.arange(t.size) > last
+    out[after] = s_h[last]
+    sig[after] = sig[last]
+    return out, sig

@@ -1,0 +1,204 @@
+"""Library entry points of the commands: read at the edge, call the core, return result objects.
+
+The CLI is a thin shell over these; batch runs call them too, in worker processes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import DesignError, OptionError, ReportExistsError
+from .motor import Motor
+from .results import AnalysisResult, Firing
+
+DESIGN_SUFFIXES = (".yaml", ".yml", ".ric")
+
+
+@dataclass(frozen=True)
+class ReaderOptions:
+    """How to read a firing file (CONTRACT.md overrides)."""
+
+    time_col: str | None = None
+    pressure_col: str | None = None
+    thrust_col: str | None = None
+    time_unit: str | None = None
+    pressure_unit: str | None = None
+    thrust_unit: str | None = None
+    pressure_gauge: bool = False
+    thrust_path: str | None = None
+    despike: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if v not in (None, False)}
+
+
+def beside_design(firing_path: str | Path) -> Path:
+    """The design that sits beside a firing: ``<firing>.yaml`` (or .yml, .ric), else ``motor.yaml``
+    (or motor.yml, motor.ric) in the same folder (CONTRACT.md)."""
+    fp = Path(firing_path)
+    candidates = [fp.with_suffix(s) for s in DESIGN_SUFFIXES] + [fp.parent / f"motor{s}" for s in DESIGN_SUFFIXES]
+    for c in candidates:
+        if c.is_file() and c != fp:
+            return c
+    raise DesignError(
+        "no design found beside the firing (looked for "
+        f"{fp.with_suffix('.yaml').name} and motor.yaml in its folder); give one with --motor",
+        source=str(fp),
+    )
+
+
+def load_motor(path: str | Path) -> Motor:
+    from .io.design import load_design
+
+    return load_design(path)
+
+
+def read(path: str | Path, reader: ReaderOptions | None = None, ambient_pressure: float = 101325.0) -> Firing:
+    from .io.firing import read_firing
+
+    r = reader or ReaderOptions()
+    return read_firing(
+        path, time_col=r.time_col, pressure_col=r.pressure_col, thrust_col=r.thrust_col, time_unit=r.time_unit,
+        pressure_unit=r.pressure_unit, thrust_unit=r.thrust_unit, pressure_gauge=r.pressure_gauge,
+        ambient_pressure=ambient_pressure, thrust_path=r.thrust_path, despike=r.despike,
+    )
+
+
+def default_report_dir(firing_path: str | Path) -> Path:
+    """``reports/<firing stem>/`` under the working folder (CONTRACT.md)."""
+    return Path("reports") / Path(firing_path).stem
+
+
+def check_target(out: Path, force: bool) -> None:
+    """Fail before any work when the report exists and ``--force`` was not given."""
+    if out.exists() and not force:
+        raise ReportExistsError(f"the report folder exists already; use --force to replace it", source=str(out))
+
+
+@dataclass
+class AnalyzeRun:
+    result: AnalysisResult
+    motor: Motor
+    report: Path | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def analyze(
+    firing_path: str | Path,
+    *,
+    motor_path: str | Path | None = None,
+    out: str | Path | None = None,
+    force: bool = False,
+    method: str = "dynamic",
+    calibrate_on: list[str | Path] | None = None,
+    calibrate_until: float | None = None,
+    reader: ReaderOptions | None = None,
+    write: bool = True,
+    progress=None,
+) -> AnalyzeRun:
+    """Read a firing and its design, analyse it and write its report folder.
+
+    ``progress`` is an optional callable ``progress(stage: str)`` the CLI uses for its display.
+    """
+    import time as _time
+
+    from .diagnose.analysis import AnalyzeOptions, analyze_firing
+
+    tick = progress or (lambda stage: None)
+    timings: dict[str, float] = {}
+    t0 = _time.perf_counter()
+    out_dir = Path(out) if out is not None else default_report_dir(firing_path)
+    if write:
+        check_target(out_dir, force)
+    tick("reading the design")
+    mpath = Path(motor_path) if motor_path else beside_design(firing_path)
+    motor = load_motor(mpath)
+    tick("reading the firing")
+    firing = read(firing_path, reader, motor.ambient_pressure)
+    nominal = [read(p, reader, motor.ambient_pressure) for p in (calibrate_on or [])]
+    timings["read_s"] = _time.perf_counter() - t0
+    tick("reconstructing the hole area")
+    t1 = _time.perf_counter()
+    options = AnalyzeOptions(method=method, calibrate_until=calibrate_until)
+    result = analyze_firing(firing, motor, options, nominal=nominal or None)
+    result.inputs.update({
+        "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),
+    })
+    timings["analyze_s"] = _time.perf_counter() - t1
+    report = None
+    if write:
+        tick("writing the report")
+        t2 = _time.perf_counter()
+        from .report.writer import write_analysis_report
+
+        report = write_analysis_report(result, out_dir, force=force)
+        timings["write_s"] = _time.perf_counter() - t2
+    return AnalyzeRun(result=result, motor=motor, report=report, timings=timings)
+
+
+def simulate_to_file(
+    motor_path: str | Path,
+    out: str | Path,
+    *,
+    duration: float | None = None,
+    rate: float = 1000.0,
+    fault: dict[str, Any] | None = None,
+    pressure_noise: float = 0.0,
+    thrust_noise: float = 0.0,
+    process_noise: float = 0.0,
+    seed: int | None = None,
+    solver: str = "ode",
+    force: bool = False,
+):
+    """``srbfdp simulate``: write a firing and ``<stem>.truth.csv`` beside it; returns the simulation."""
+    import pandas as pd
+
+    from .io.firing import write_firing
+    from .model.ldpm import FaultSpec, simulate
+
+    out = Path(out)
+    if out.suffix.lower() not in (".csv", ".parquet"):
+        raise OptionError("the firing must end in .csv or .parquet", field="--out")
+    truth_path = out.with_name(out.stem + ".truth.csv")
+    for p in (out, truth_path):
+        if p.exists() and not force:
+            raise ReportExistsError("exists already; use --force to replace it", source=str(p))
+    for name, v in (("--pressure-noise", pressure_noise), ("--thrust-noise", thrust_noise), ("--process-noise", process_noise)):
+        if not (0.0 <= v < 0.5):
+            raise OptionError(f"must be a fraction between 0 and 0.5, got {v}", field=name)
+    motor = load_motor(motor_path)
+    spec = None
+    if fault is not None:
+        site = motor.site(fault["site"])
+        spec = FaultSpec(
+            site=site, onset=fault["onset"], initial_radius=fault.get("initial_radius", 1e-3),
+            delay=fault.get("delay"), erosion_rate=fault.get("erosion_rate"),
+            erosion_exponent=fault.get("erosion_exponent", 0.0),
+        )
+    if solver == "ode":
+        sim = simulate(motor, duration=duration, rate=rate, fault=spec, process_noise=process_noise, seed=seed)
+    elif solver == "self-consistent":
+        from .model.selfconsistent import simulate_self_consistent
+
+        if process_noise:
+            raise OptionError("process noise needs the ode solver", field="--process-noise")
+        sim = simulate_self_consistent(motor, duration=duration, rate=rate, fault=spec)
+    else:
+        raise OptionError(f"unknown solver {solver!r}; use ode or self-consistent", field="--solver")
+    rng = np.random.default_rng(None if seed is None else seed + 1)
+    p_meas = sim.pressure + pressure_noise * float(np.max(sim.pressure)) * rng.standard_normal(sim.time.size)
+    f_meas = sim.thrust + thrust_noise * float(np.max(np.abs(sim.thrust))) * rng.standard_normal(sim.time.size)
+    firing = Firing(time=sim.time, pressure=p_meas, thrust=f_meas, source=str(out))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_firing(firing, out)
+    truth = pd.DataFrame({
+        "time_s": sim.time, "hole_area_m2": sim.hole_area, "throat_area_m2": sim.throat_area,
+        "pressure_Pa": sim.pressure, "thrust_N": sim.thrust, "thrust_nozzle_N": sim.thrust_nozzle,
+        "thrust_hole_N": sim.thrust_hole, "web_m": sim.web,
+    })
+    truth.to_csv(truth_path, index=False)
+    return sim, motor, truth_path
