@@ -158,6 +158,8 @@ def test_thrust_vectorised_and_sonic_exit():
     expected = np.array([0.0] + [0.95 * _independent_cf(1.2, ae / a, pp, 101325.0)[0] * pp * a
                                  for pp, a in zip(p[1:], at[1:])])
     assert np.allclose(f, expected, rtol=1e-12, atol=0), f"expected {expected}, got {f}"
+    cf0 = gas.thrust_coefficient(1.2, np.array([10.0, 1.0]), np.array([0.0, -5.0]), 101325.0)
+    assert np.all(cf0 == 0.0), f"expected C_F = 0 (no flow) at p <= 0, got {cf0}"
     f1 = gas.thrust(5e6, 1e-3, None, 1.4, ambient_pressure=0.0)
     assert float(f1) == pytest.approx(2.4 * (1 / 1.2) ** 3.5 * 5e6 * 1e-3, rel=1e-13), f"sonic thrust, got {f1}"
 

@@ -343,7 +343,8 @@ def thrust_coefficient(gamma, eps, chamber_pressure, ambient_pressure=101325.0):
 
     Vectorised in ``eps`` (it changes as the throat ablates) and in both pressures. No flow
     separation model: a strongly over-expanded nozzle gets the (negative) pressure term as is.
-    Where ``chamber_pressure <= 0`` the coefficient is undefined and NaN is returned.
+    Where ``chamber_pressure <= 0`` there is no flow and 0 is returned (not NaN, so that a
+    thrust trace built from a measured pressure with a few non-positive samples stays finite).
 
     Parameters
     ----------
@@ -369,7 +370,7 @@ def thrust_coefficient(gamma, eps, chamber_pressure, ambient_pressure=101325.0):
     mom = vandenkerckhove(g) * np.sqrt(2.0 * g / (g - 1.0) * (1.0 - pe_p ** ((g - 1.0) / g)))
     with np.errstate(divide="ignore", invalid="ignore"):
         cf = mom + e * (pe_p - pa / p)
-    return np.where(p > 0.0, cf, np.nan)
+    return np.where(p > 0.0, cf, 0.0)
 
 
 def thrust(chamber_pressure, throat_area, exit_area, gamma, efficiency=1.0, ambient_pressure=101325.0):
