@@ -222,6 +222,16 @@ class Uncertainty:
     throat_radius: float = 0.0
     efficiency: float = 0.0
     burn_area: float = 0.0
+    # shape error of the design's S_b(R) a c* product away from where it was calibrated: the
+    # one-sigma relative error grows as burn_area_shape * |R - R_cal| / web (real grains regress
+    # unlike their design: erosive burning, slag, the burn-rate law's range)
+    burn_area_shape: float = 0.0
+
+
+#: Shape uncertainty given to openMotor designs: openMotor's predictions of real firings miss
+#: peak pressure by 10-25 %, i.e. the product S_b a c* by (1-n) of that, about 6-16 %, and more
+#: late in the burn; 0.2 per web thickness covers that at two sigma over the whole web.
+RIC_BURN_AREA_SHAPE = 0.2
 
 
 @dataclass(frozen=True)

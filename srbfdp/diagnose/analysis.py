@@ -70,15 +70,18 @@ def analyze_firing(
     notes: list[str] = list(firing.notes)
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
+    web_ref = _calibration_web(t, p, motor, window, calib)
     rec = rc.reconstruct(
         t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
-        flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma,
+        flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma, web_ref=web_ref,
     )
     h, _ = rc.uniform_step(t)
     burn_time = window.burnout - window.ignition
     block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
     s_t0 = motor.nozzle.throat_area
-    cal_sigma = np.abs(rec.effective_throat_area) * (calib.flow_scale_sigma or 0.0)
+    # what the model cannot resolve: the calibration's own spread and the design curve's shape error
+    shape = motor.uncertainty.burn_area_shape * np.abs(rec.web - web_ref) / motor.grain.web_thickness
+    cal_sigma = np.abs(rec.effective_throat_area) * np.hypot(calib.flow_scale_sigma or 0.0, shape)
     det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                              delta=options.delta, threshold=options.threshold)
     # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
@@ -105,7 +108,7 @@ def analyze_firing(
         # the throat changed: read the hole against the throat the load cell sees
         rec = rc.reconstruct(
             t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
-            flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma,
+            flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma, web_ref=web_ref,
             throat=rc.savgol_smooth(t, by_dir["radial"], block),
         )
         det2 = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
@@ -150,6 +153,20 @@ def analyze_firing(
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
+
+
+def _calibration_web(t, p, motor: Motor, window, calib) -> float:
+    """Web [m] at the middle of the calibration window (mid-web for a sister's whole burn)."""
+    from ..physics.burn import web_from_pressure
+
+    if calib.window_s is None:
+        return 0.5 * motor.grain.web_thickness
+    t_mid = 0.5 * (calib.window_s[0] + calib.window_s[1])
+    sel = (t >= window.ignition) & (t <= t_mid)
+    if sel.sum() < 2:
+        return 0.0
+    law = motor.propellant.burn_rate.scaled(calib.burn_rate_scale)
+    return float(min(web_from_pressure(t[sel], np.maximum(p[sel], 0.0), law)[-1], motor.grain.web_thickness))
 
 
 def _site(motor: Motor, name: str | None) -> FaultSite | None:

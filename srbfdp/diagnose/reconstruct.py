@@ -17,7 +17,8 @@ course (a robust MAD over a moving window) reduced by the smoothing window's sqr
 (b) the calibration uncertainty sigma_k of the flow scale k times s_et (the scatter of the
 calibration window over its effective sample count, or the design's ``uncertainty`` when the
 flow scale was not calibrated); (c) the throat uncertainty (design ``uncertainty.throat_radius``,
-doubled for the area).
+doubled for the area); (d) the design curve's shape error, ``uncertainty.burn_area_shape``
+times the web distance from the calibration window over the web thickness, times s_et.
 """
 
 from __future__ import annotations
@@ -183,7 +184,7 @@ def robust_sigma(x: np.ndarray) -> float:
 def reconstruct(
     t, p, motor: Motor, window: BurnWindow, *, method: str = "dynamic", kappa: float | None = None,
     burn_rate_scale: float = 1.0, flow_scale: float = 1.0, flow_scale_sigma: float | None = None,
-    throat: np.ndarray | None = None,
+    throat: np.ndarray | None = None, web_ref: float | None = None,
 ) -> Reconstruction:
     """Run Algorithm C on a measured trace; see the module docstring for the steps and the band.
 
@@ -204,6 +205,9 @@ def reconstruct(
         in quadrature.
     throat : array_like, optional
         Nozzle throat area to subtract instead of the ablation law's [m2] (e.g. read from thrust).
+    web_ref : float, optional
+        Web at the middle of the calibration window [m]; the design's shape uncertainty
+        grows with the distance from it (band term (d)).
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
@@ -239,7 +243,11 @@ def reconstruct(
     unc = motor.uncertainty
     if flow_scale_sigma is None:
         flow_scale_sigma = float(np.sqrt(unc.a_ref**2 + unc.cstar**2 + unc.density**2 + unc.burn_area**2))
-    sig = np.sqrt(sig_noise**2 + (s_et * flow_scale_sigma) ** 2 + (s_t * 2 * unc.throat_radius) ** 2)
+    # (d) the design curve's shape error, growing with the web distance from the calibration
+    r_ref = web_ref if web_ref is not None else 0.0
+    shape = unc.burn_area_shape * np.abs(web - r_ref) / motor.grain.web_thickness
+    sig = np.sqrt(sig_noise**2 + (s_et * flow_scale_sigma) ** 2 + (s_t * 2 * unc.throat_radius) ** 2
+                  + (s_et * shape) ** 2)
     # Outside the burn the mass balance says nothing about the hole: 0 before the chamber has
     # settled (no breach is read into the ignition transient), and the last burning value held
     # through the tail-off (a hole does not close; it cannot grow much in the blow-down).

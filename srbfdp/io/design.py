@@ -331,6 +331,7 @@ class UncertaintySpec(_Strict):
     throat_radius: float = Field(0.0, ge=0)
     efficiency: float = Field(0.0, ge=0)
     burn_area: float = Field(0.0, ge=0)
+    burn_area_shape: float = Field(0.0, ge=0)
 
 
 class BaselineSpec(_Strict):

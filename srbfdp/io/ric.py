@@ -207,6 +207,7 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
         grain=grain,
         nozzle=nozzle,
         ambient_pressure=amb,
+        uncertainty=m.Uncertainty(burn_area_shape=m.RIC_BURN_AREA_SHAPE),
         source=str(source),
     )
 
