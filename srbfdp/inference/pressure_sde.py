@@ -1,0 +1,198 @@
+"""The pressure SDE of the prognostics (MODEL.md Eq. 20) as linear-drift models for :mod:`.bayes`.
+
+Only p(t) is measured. With T = p/rho ~ T0 (MODEL.md, 'Prognostics'):
+
+    dp/dt = -G(t) p (s_t(t) + s_h(t)) + B(t, p) + sqrt(D) xi(t)                    (Eq. 20)
+    G(t)  = gamma Gamma sqrt(R_g T0) / V(t)                                          [1/(m2 s)]
+    B     = (gamma S_b(t) / V(t)) (rho_p R_g T0 - p) r_b(p)                         [Pa/s]
+
+R(t), S_b(t), V(t) and s_t(t) follow from the measured p(t) (Algorithm C steps 1-3, Eq. 21)
+and are known functions of time here; they are evaluated at the midpoints by interpolation.
+Areas enter the coefficients in units of the initial throat area s_t0, for conditioning.
+
+Sensor noise: white sensor noise of variance sigma^2 adds 2 sigma^2/h to the estimated D and,
+under the midpoint rule, no first-order bias to the drift coefficients (the increment and the
+midpoint noise are uncorrelated: E[(e1 - e0)(e1 + e0)/2] = 0). Callers block-average the data
+(:func:`.bayes.decimate_for_inference`) when the chamber is slow enough, which shrinks that
+term; the increment-variance factor of block averaging is passed through.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..motor import Motor
+from .bayes import LinearDriftModel
+
+
+@dataclass(frozen=True)
+class PressureTerms:
+    """Known coefficient functions of Eq. 20 on a time grid (SI).
+
+    Attributes
+    ----------
+    t : ndarray
+        Time grid. [s]
+    gain : ndarray
+        G(t) = gamma Gamma sqrt(R_g T0) / V(t). [1/(m2 s)]
+    burn_area : ndarray
+        S_b(t). [m2]
+    free_volume : ndarray
+        V(t). [m3]
+    throat_area : ndarray
+        s_t(t) from the ablation law. [m2]
+    throat_area0 : float
+        s_t0, the unit of the area coefficients. [m2]
+    """
+
+    t: np.ndarray
+    gain: np.ndarray
+    burn_area: np.ndarray
+    free_volume: np.ndarray
+    throat_area: np.ndarray
+    throat_area0: float
+    gamma: float
+    rgt0: float
+    density: float
+    burn_rate_scale: float
+    motor: Motor
+
+    def at(self, name: str, t_mid) -> np.ndarray:
+        """A known function interpolated at the midpoint times."""
+        return np.interp(t_mid, self.t, getattr(self, name))
+
+    def source(self, p, t_mid) -> np.ndarray:
+        """B(t, p) = (gamma S_b / V) (rho_p R_g T0 - p) r_b(p) [Pa/s] (Eq. 20, second term)."""
+        p = np.maximum(np.asarray(p, dtype=float), 0.0)
+        rb = self.motor.propellant.burn_rate.rate(p) * self.burn_rate_scale
+        sb = self.at("burn_area", t_mid)
+        v = self.at("free_volume", t_mid)
+        return self.gamma * sb / v * (self.density * self.rgt0 - p) * rb
+
+    def source_dp(self, p, t_mid) -> np.ndarray:
+        """dB/dp [1/s], for the Jacobian term when the source is part of a basis."""
+        p = np.maximum(np.asarray(p, dtype=float), 1.0)
+        rb = self.motor.propellant.burn_rate.rate(p) * self.burn_rate_scale
+        n = self.motor.propellant.burn_rate.exponent(p)
+        sb = self.at("burn_area", t_mid)
+        v = self.at("free_volume", t_mid)
+        return self.gamma * sb / v * (-rb + (self.density * self.rgt0 - p) * n * rb / p)
+
+
+def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_rate_scale: float = 1.0,
+                   flow_scale: float = 1.0) -> PressureTerms:
+    """Build the known functions of Eq. 20 from a measured trace (Algorithm C steps 1-3).
+
+    ``flow_scale`` (the calibration k = nominal s_et/s_t) is folded into the throat so that the
+    nominal Eq. 20 balances at the calibrated level: the model's s_t becomes k s_t.
+
+    Parameters
+    ----------
+    t, p : array_like
+        Time [s] and absolute pressure [Pa].
+    ignition : float, optional
+        Time the web integral starts from [s]; default the first sample.
+    """
+    from ..physics import ablation, burn
+
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    t_ign = t[0] if ignition is None else ignition
+    started = t >= t_ign
+    pb = np.where(started, np.maximum(p, 0.0), 0.0)
+    law = motor.propellant.burn_rate.scaled(burn_rate_scale) if burn_rate_scale != 1.0 else motor.propellant.burn_rate
+    web = np.minimum(np.where(started, burn.web_from_pressure(t, pb, law), 0.0), motor.grain.web_thickness)
+    sb = motor.grain.burn_area(web)
+    vol = motor.grain.free_volume(web)
+    r_t = ablation.radius_from_pressure(t, pb, motor.nozzle.throat_radius, motor.nozzle.ablation)
+    pr = motor.propellant
+    gain = pr.gamma * pr.Gamma * np.sqrt(pr.rgt0) / vol
+    return PressureTerms(
+        t=t, gain=gain, burn_area=sb, free_volume=vol, throat_area=np.pi * r_t**2 * flow_scale,
+        throat_area0=motor.nozzle.throat_area, gamma=pr.gamma, rgt0=pr.rgt0, density=pr.density,
+        burn_rate_scale=burn_rate_scale, motor=motor,
+    )
+
+
+def effective_throat_model(terms: PressureTerms) -> LinearDriftModel:
+    """Eq. 20 with the effective throat s_et = s_t + s_h as one unknown c (in units of s_t0).
+
+    ``dp/dt = -G p s_t0 c + B(t, p)``: U = -G p s_t0, v = dU/dp = -G s_t0, known drift B.
+    This is the model of ``track`` (paper Sec. 4, Fig. 3).
+    """
+    a0 = terms.throat_area0
+
+    def basis(x, t):
+        return (-terms.at("gain", t) * x[:, 0] * a0)[:, None, None]
+
+    def divergence(x, t):
+        return (-terms.at("gain", t) * a0)[:, None]
+
+    def known(x, t):
+        return terms.source(x[:, 0], t)[:, None]
+
+    return LinearDriftModel(basis, divergence, 1, 1, ("s_et/s_t0",), known,
+                            "Eq. 20: dp/dt = -G p s_t0 c + B(t, p)")
+
+
+def hole_polynomial_model(terms: PressureTerms, t0: float, t_scale: float, orders=(1, 2, 3, 4, 5)) -> LinearDriftModel:
+    """Eq. 20 with Eq. 22: s_h(t) = s_t0 sum_m a_m tau^m, tau = (t - t0)/t_scale.
+
+    Known drift ``B - G p s_t``; basis ``U_m = -G p s_t0 tau^m``; Jacobian term
+    ``v_m = -G s_t0 tau^m`` (MODEL.md: it must be kept).
+    """
+    a0 = terms.throat_area0
+    m = np.asarray(list(orders), dtype=int)
+
+    def tau_pow(t):
+        tau = (np.asarray(t, dtype=float) - t0) / t_scale
+        return np.vander(tau, int(m.max()) + 1, increasing=True)[:, m]
+
+    def basis(x, t):
+        return (-(terms.at("gain", t) * x[:, 0] * a0)[:, None] * tau_pow(t))[:, None, :]
+
+    def divergence(x, t):
+        return -(terms.at("gain", t) * a0)[:, None] * tau_pow(t)
+
+    def known(x, t):
+        return (terms.source(x[:, 0], t) - terms.at("gain", t) * x[:, 0] * terms.at("throat_area", t))[:, None]
+
+    return LinearDriftModel(basis, divergence, int(m.size), 1, tuple(f"a{k}" for k in m), known,
+                            "Eq. 20 + Eq. 22: s_h = s_t0 sum a_m tau^m")
+
+
+def drift_with_hole(terms: PressureTerms, p_mid, t_mid, hole_area_mid) -> np.ndarray:
+    """The full drift of Eq. 20 for a given hole area at the midpoints [Pa/s].
+
+    For growth models nonlinear in their parameters (a delay, an erosion speed): the caller
+    evaluates the likelihood of the increments with this drift for each parameter value.
+    """
+    g = terms.at("gain", t_mid)
+    return -g * p_mid * (terms.at("throat_area", t_mid) + hole_area_mid) + terms.source(p_mid, t_mid)
+
+
+def increment_log_likelihood(t, p, terms: PressureTerms, hole_area_fn, D: float | None = None):
+    """Log-likelihood of the pressure increments under Eq. 20 with a given s_h(t) (midpoint rule).
+
+    ``-ln L = K/2 ln(2 pi h D) + h/2 sum [ v_k + (pdot_k - f_k)^2 / D ]`` with the Jacobian term
+    v_k = df/dp at the midpoint (MODEL.md, Eq. 12-16). With ``D=None`` the D that maximises it is
+    used (Eq. 13). Returns (log L, D).
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    h = float(np.median(np.diff(t)))
+    pm = 0.5 * (p[1:] + p[:-1])
+    tm = 0.5 * (t[1:] + t[:-1])
+    pdot = np.diff(p) / np.diff(t)
+    sh = np.asarray(hole_area_fn(tm), dtype=float)
+    f = drift_with_hole(terms, pm, tm, sh)
+    g = terms.at("gain", tm)
+    v = -g * (terms.at("throat_area", tm) + sh) + terms.source_dp(pm, tm)
+    r = pdot - f
+    K = r.size
+    if D is None:
+        D = float(h * np.mean(r**2))
+    ll = -0.5 * K * np.log(2 * np.pi * h * D) - 0.5 * h * np.sum(v + r**2 / D)
+    return float(ll), float(D)
