@@ -297,7 +297,7 @@ def simulate(
     motor : Motor
         The design.
     duration : float, optional
-        End time [s]; default: the estimated burn time plus 20 % for the tail-off.
+        End time [s]; default: the burnout (found by a coarse pass) plus 12 % and 0.2 s for the tail-off.
     rate : float
         Output sampling rate [Hz].
     fault : FaultSpec, optional
@@ -312,7 +312,11 @@ def simulate(
     if rate <= 0:
         raise OptionError("must be positive", field="--rate")
     if duration is None:
-        duration = 1.2 * estimate_burn_time(motor) + 0.2
+        # a breach lowers the pressure and so lengthens the burn: find the burnout with a coarse
+        # deterministic pass, then cover it and the tail-off
+        probe = simulate(motor, duration=3.0 * estimate_burn_time(motor) + 1.0, rate=50.0, fault=fault, rtol=1e-5)
+        burnout = probe.burnout_s if probe.burnout_s is not None else probe.time[-1]
+        duration = 1.12 * burnout + 0.2
     if duration <= 0:
         raise OptionError("must be positive", field="--duration")
     if fault is not None and not (0.0 <= fault.onset < duration):
