@@ -210,6 +210,41 @@ def analyze(
     _print_analysis(run)
 
 
+@app.command()
+def batch(
+    directory: Annotated[Path, typer.Argument(help="Folder of firings (searched recursively), each with its design beside it.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Reports and batch_summary.csv/.json go here.")] = Path("reports"),
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", help="Parallel processes (or dask workers). Default: the cores.")] = None,
+    fail_on: Annotated[str, typer.Option("--fail-on", help="breach: exit 3 on a breach (4 on a failed firing); error: exit 4 on a failed firing; never.")] = "never",
+    force: Annotated[bool, typer.Option("--force", help="Analyse again even firings whose inputs did not change.")] = False,
+    executor: Annotated[str, typer.Option(help="local (processes) or dask (needs the dask extra).")] = "local",
+    scheduler: Annotated[Optional[str], typer.Option(help="dask.distributed scheduler address, e.g. tcp://host:8786 (implies --executor dask).")] = None,
+    method: Annotated[str, typer.Option(help="dynamic or quasi-steady Algorithm C.")] = "dynamic",
+    calibrate_until: Annotated[Optional[str], typer.Option(help="Calibrate each firing on its own start, up to TIME.")] = None,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, despike: DespikeOpt = False,
+):
+    """Analyse every firing under DIR in parallel; one report each, batch_summary.csv/.json, CI exit codes.
+
+    Example: srbfdp batch campaign/ --jobs 4 --out reports --fail-on breach
+    """
+    from . import batch as b
+
+    mode = b.check_fail_on(fail_on)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, None, despike)
+    with b.BatchProgress() as shown:
+        run = b.run_batch(
+            directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
+            calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader,
+            on_start=shown.start, on_row=shown.row,
+        )
+    _console().print(b.render_table(run))
+    code = b.exit_code(run.rows, mode)
+    if code:
+        raise typer.Exit(code)
+
+
 class _Stages:
     """A rich status line that names the stage of a long analysis (only for big files)."""
 
@@ -257,12 +292,29 @@ def _print_analysis(run) -> None:
     c.print(t)
 
 
+def _click_exceptions() -> tuple[tuple[type, ...], tuple[type, ...]]:
+    """(usage errors, aborts) of click and of the copy of click that typer >= 0.2x vendors."""
+    import click
+
+    usage, aborts = [click.ClickException], [click.exceptions.Abort, typer.Abort]
+    try:
+        from typer._click import exceptions as vendored
+    except ImportError:  # typer on the public click
+        pass
+    else:
+        usage.append(vendored.ClickException)
+        aborts.extend(c for c in (getattr(vendored, "Abort", None),) if c is not None)
+    return tuple(usage), tuple(aborts)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: run the app and map errors to exit codes (the one place that does)."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
+    if debug:  # a root option, accepted anywhere on the line (``srbfdp analyze f.csv --debug``)
+        args = ["--debug"] + [a for a in args if a != "--debug"]
     try:
-        app(args=args, prog_name="srbfdp", standalone_mode=False)
+        rv = app(args=args, prog_name="srbfdp", standalone_mode=False)
     except SrbfdpError as exc:
         if debug:
             raise
@@ -276,21 +328,24 @@ def main(argv: list[str] | None = None) -> int:
         print("srbfdp: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # click usage errors and the unexpected
-        import click
-
-        if isinstance(exc, click.exceptions.Abort):
+        usage, aborts = _click_exceptions()
+        if isinstance(exc, aborts):
             return 1
-        if isinstance(exc, click.ClickException):
+        if isinstance(exc, usage):
+            if type(exc).__name__ == "NoArgsIsHelpError":  # plain ``srbfdp``: the help, as written
+                print(exc.format_message(), file=sys.stderr)
+                return int(getattr(exc, "exit_code", 2))
             if debug:
                 raise
-            msg = exc.format_message().replace("\n", " ")
+            msg = " ".join(exc.format_message().split())
             print(f"srbfdp: error: {msg}", file=sys.stderr)
-            return exc.exit_code
+            return int(getattr(exc, "exit_code", 2))
         if debug:
             raise
         print(f"srbfdp: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", file=sys.stderr)
         return 1
-    return 0
+    # without standalone mode click returns what ``typer.Exit(code)`` carried (batch: 3, 4)
+    return rv if isinstance(rv, int) and not isinstance(rv, bool) else 0
 
 
 def run() -> None:

@@ -189,7 +189,7 @@ def test_finocyl_geometry_grain():
         ({"propellant__density": -5}, "propellant.density", "> 0"),
         ({"propellant__gamma": 1.0}, "propellant.gamma", "> 1"),
         ({"propellant__burn_rate__n": 1.0}, "propellant.burn_rate.n", "n >= 1 makes the quasi-steady pressure undefined"),
-        ({"propellant__burn_rate__n": -0.1}, "propellant.burn_rate.n", ">= 0"),
+        ({"propellant__burn_rate__n": -1.5}, "propellant.burn_rate.n", "> -1"),
         ({"propellant__cstar": 0}, "propellant.cstar", "> 0"),
         ({"nozzle__throat_radius": 0}, "nozzle.throat_radius", "> 0"),
         ({"nozzle__exit_radius": 0.01}, "nozzle.exit_radius", "smaller than throat_radius"),

@@ -80,7 +80,7 @@ def analyze_firing(
     block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
     s_t0 = motor.nozzle.throat_area
     # what the model cannot resolve: the calibration's own spread and the design curve's shape error
-    shape = motor.uncertainty.burn_area_shape * np.abs(rec.web - web_ref) / motor.grain.web_thickness
+    shape = rc.design_shape_sigma(rec.web, motor, web_ref)
     cal_sigma = np.abs(rec.effective_throat_area) * np.hypot(calib.flow_scale_sigma or 0.0, shape)
     det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                              delta=options.delta, threshold=options.threshold)
@@ -117,7 +117,7 @@ def analyze_firing(
         notes.append("nozzle anomaly: the hole area is read against the thrust-derived throat")
     if fm.mode == "undetermined" and len(motor.fault_sites) > 1:
         notes.append("several fault sites and no thrust: the breached site cannot be told")
-    hole = np.where(rec.active | (t > window.burnout), rec.hole_area, 0.0)
+    hole = np.where(rec.active | (t > t[rec.active][-1] if rec.active.any() else False), rec.hole_area, 0.0)
     if not detected:
         site_for_thrust = None
     else:

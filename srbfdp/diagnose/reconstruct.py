@@ -18,7 +18,9 @@ course (a robust MAD over a moving window) reduced by the smoothing window's sqr
 calibration window over its effective sample count, or the design's ``uncertainty`` when the
 flow scale was not calibrated); (c) the throat uncertainty (design ``uncertainty.throat_radius``,
 doubled for the area); (d) the design curve's shape error, ``uncertainty.burn_area_shape``
-times the web distance from the calibration window over the web thickness, times s_et.
+times the web distance from the calibration window over the web thickness, and its uneven
+burnout near the web end, ``Phi((R - web)/(uncertainty.web_spread web))``, both times s_et
+(:func:`design_shape_sigma`).
 """
 
 from __future__ import annotations
@@ -38,11 +40,12 @@ class BurnWindow:
     """Times that bound the analysis [s]."""
 
     ignition: float  # first time p exceeds p_a + 10 % of (p_max - p_a)
-    settled: float  # end of the ignition transient (p within 10 % of its running plateau)
-    burnout: float  # web burnout: the steepest pressure fall after the peak
+    settled: float  # end of the ignition transient (the rise has levelled off)
+    burnout: float  # web burnout: midway between the tail-off knee and its steepest fall
     action_end: float  # last time p exceeds p_a + 10 % of (p_max - p_a)
     i_ignition: int
     i_burnout: int
+    tail_start: float = float("nan")  # the knee where the final descent starts
 
 
 def uniform_step(t: np.ndarray) -> tuple[float, bool]:
@@ -81,9 +84,10 @@ def find_burn_window(t: np.ndarray, p: np.ndarray, ambient_pressure: float) -> B
     """Ignition, end of the ignition transient, web burnout and end of action [s].
 
     Ignition and the end of action use the 10 % level of (p_max - p_a), the usual convention
-    for action time. Web burnout is the steepest fall of the (lightly smoothed) pressure after
-    the last time the pressure was above 50 % of its maximum: after burnout the chamber blows
-    down exponentially, so the fall is fastest right at burnout.
+    for action time. The steepest fall of the (lightly smoothed) pressure after the last time it
+    was above 50 % of its maximum marks the blow-down (after burnout the chamber empties
+    exponentially, so the fall is fastest right after it); the web burnout is midway between
+    that and the knee where the final descent starts (:func:`_tail_knee`).
     """
     h, _ = uniform_step(t)
     span = t[-1] - t[0]
@@ -100,17 +104,46 @@ def find_burn_window(t: np.ndarray, p: np.ndarray, ambient_pressure: float) -> B
     dp = savgol_smooth(t, p, max(5 * h, span / 200), deriv=1)
     j0 = max(i_half_last - max(3, int(0.02 * (i_end - i_ign))), i_ign)
     j1 = min(i_end + 1, t.size)
-    i_bo = j0 + int(np.argmin(dp[j0:j1])) if j1 > j0 else i_end
+    i_steep = j0 + int(np.argmin(dp[j0:j1])) if j1 > j0 else i_end
+    i_knee = _tail_knee(t, ps, dp, i_ign, i_steep, p_max)
+    i_bo = (i_knee + i_steep) // 2
     # settled: the rise rate has fallen below 10 %/(1 % of the burn), i.e. p is on its plateau
     burn = max(t[i_bo] - t[i_ign], h)
     rate_lim = 0.1 * p_max / (0.01 * burn) * 0.1
     after = np.flatnonzero((np.arange(t.size) >= i_half_first) & (dp < rate_lim))
     i_set = int(after[0]) if after.size else i_half_first
-    i_set = min(i_set, i_bo)
+    i_set = min(i_set, i_knee)
     return BurnWindow(
         ignition=float(t[i_ign]), settled=float(t[i_set]), burnout=float(t[i_bo]), action_end=float(t[i_end]),
-        i_ignition=i_ign, i_burnout=i_bo,
+        i_ignition=i_ign, i_burnout=i_bo, tail_start=float(t[i_knee]),
     )
+
+
+def _tail_knee(t, ps, dp, i_ign: int, i_steep: int, p_max: float) -> int:
+    """Index of the knee where the final pressure descent starts (the tail-off of web burnout).
+
+    The descent is the run of falling pressure that ends at the steepest fall, bounded to the last
+    30 % of the burn; the knee is its point farthest above the chord from its start to the
+    steepest point, in axes scaled by the burn time and the peak pressure (the "knee" of the
+    tangent-bisector construction of motor testing). A sharp BATES burnout gives a knee at the
+    top of the cliff; a grain whose web burns out unevenly gives an earlier knee, and the web
+    burnout is taken midway between the knee and the steepest fall (its average).
+    """
+    if i_steep <= i_ign + 3:
+        return i_steep
+    burn = t[i_steep] - t[i_ign]
+    j = i_steep
+    rising = np.flatnonzero(dp[i_ign:i_steep] >= 0)
+    j_run = i_ign + int(rising[-1]) + 1 if rising.size else i_ign
+    j_lim = int(np.searchsorted(t, t[i_steep] - 0.3 * burn))
+    j0 = max(j_run, j_lim, i_ign)
+    if i_steep - j0 < 3:
+        return i_steep
+    x = (t[j0:j + 1] - t[j0]) / burn
+    y = ps[j0:j + 1] / p_max
+    chord = y[0] + (y[-1] - y[0]) * x / x[-1]
+    k = int(np.argmax(y - chord))
+    return j0 + k if (y - chord)[k] > 0 else i_steep
 
 
 def derivative_window(motor: Motor, step: float, burn_time: float) -> float:
@@ -170,6 +203,26 @@ def effective_throat(
     h, _ = uniform_step(np.asarray(t))
     dpdt = savgol_smooth(t, p, dp_window or 7 * h, deriv=1)
     return pr.cstar * ((pr.density - rho) * gen - free_volume / (k * pr.rgt0) * dpdt) / p
+
+
+def design_shape_sigma(web, motor: Motor, web_ref: float | None = None):
+    """Relative one-sigma error of the design's S_b(R) a c* product along the web [-].
+
+    Two parts in quadrature: ``burn_area_shape * |R - R_ref| / web`` (the shape error grows with
+    the distance from where the flow was calibrated) and ``Phi((R - web) / (web_spread web))``
+    (the part of the grain that may already have burnt out near the web end; Phi the normal CDF).
+    """
+    from scipy.special import ndtr
+
+    unc = motor.uncertainty
+    w = motor.grain.web_thickness
+    web = np.asarray(web, dtype=float)
+    shape = unc.burn_area_shape * np.abs(web - (web_ref or 0.0)) / w
+    if unc.web_spread > 0:
+        end = ndtr((web - w) / (unc.web_spread * w))
+    else:
+        end = np.zeros_like(web)
+    return np.hypot(shape, end)
 
 
 def robust_sigma(x: np.ndarray) -> float:
@@ -233,7 +286,8 @@ def reconstruct(
     s_h = savgol_smooth(t, s_h_raw, w_h, order=2)
     # the tail-off knee is excluded: within a few derivative windows of burnout the smoothed
     # dp/dt and the web integral mix the burning and the blow-down regimes
-    t_end = window.burnout - max(0.01 * burn_time, 3.0 * w_dp, 5.0 * h)
+    t_end = min(window.burnout - max(0.01 * burn_time, 3.0 * w_dp, 5.0 * h),
+                window.tail_start if np.isfinite(window.tail_start) else np.inf)
     active = (t >= window.settled) & (t <= t_end) & (web < 0.995 * motor.grain.web_thickness)
     # (a) noise: local robust scatter of the raw s_h about the smoothed one, over the window count
     n_w = max(w_h / h, 1.0)
@@ -243,9 +297,8 @@ def reconstruct(
     unc = motor.uncertainty
     if flow_scale_sigma is None:
         flow_scale_sigma = float(np.sqrt(unc.a_ref**2 + unc.cstar**2 + unc.density**2 + unc.burn_area**2))
-    # (d) the design curve's shape error, growing with the web distance from the calibration
-    r_ref = web_ref if web_ref is not None else 0.0
-    shape = unc.burn_area_shape * np.abs(web - r_ref) / motor.grain.web_thickness
+    # (d) the design curve's shape error and its uneven burnout near the web end
+    shape = design_shape_sigma(web, motor, web_ref)
     sig = np.sqrt(sig_noise**2 + (s_et * flow_scale_sigma) ** 2 + (s_t * 2 * unc.throat_radius) ** 2
                   + (s_et * shape) ** 2)
     # Outside the burn the mass balance says nothing about the hole: 0 before the chamber has

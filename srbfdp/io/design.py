@@ -90,12 +90,25 @@ def read_yaml(text: str, *, source: str = "", loader=DesignLoader) -> dict:
 # ---------------------------------------------------------------------------------------------
 
 
-def _si(dimension: str):
+#: No SI value of a design is this large; beyond it float arithmetic overflows (``x ** 2``).
+MAX_MAGNITUDE = 1e15
+
+
+def _finite(x: float, *, allow_inf: bool = False, what: str = "") -> float:
+    """``x`` unless it is NaN, infinite (unless ``allow_inf``) or beyond :data:`MAX_MAGNITUDE`."""
+    if math.isnan(x) or (math.isinf(x) and not allow_inf):
+        raise ValueError(f"{what}must be a finite number, got {x}")
+    if math.isfinite(x) and abs(x) > MAX_MAGNITUDE:
+        raise ValueError(f"{what}{x:g} is outside any physical range (|value| <= {MAX_MAGNITUDE:g} in SI)")
+    return x
+
+
+def _si(dimension: str, *, allow_inf: bool = False):
     def convert(v):
         if v is None:
             return v
         try:
-            return to_si(v, dimension, what="value")
+            return _finite(to_si(v, dimension, what="value"), allow_inf=allow_inf)
         except UnitError as exc:
             raise ValueError(exc.message.removeprefix("value: ")) from None
 
@@ -109,7 +122,7 @@ def _si_list(dimension: str):
         out = []
         for i, x in enumerate(v):
             try:
-                out.append(to_si(x, dimension, what=f"item {i}"))
+                out.append(_finite(to_si(x, dimension, what=f"item {i}"), what=f"item {i}: "))
             except UnitError as exc:
                 raise ValueError(exc.message) from None
         return out
@@ -120,6 +133,7 @@ def _si_list(dimension: str):
 Density = Annotated[float, _si("density")]
 Speed = Annotated[float, _si("speed")]
 Pressure = Annotated[float, _si("pressure")]
+PressureBound = Annotated[float, _si("pressure", allow_inf=True)]  # p_min/p_max of a tab (.inf)
 Length = Annotated[float, _si("length")]
 Volume = Annotated[float, _si("volume")]
 Temperature = Annotated[float, _si("temperature")]
@@ -136,6 +150,8 @@ class _Strict(BaseModel):
 
 
 def _positive(v, what):
+    if isinstance(v, float):
+        _finite(v, what=f"{what} ")
     if v is not None and not v > 0:
         raise ValueError(f"{what} must be > 0, got {v}")
     return v
@@ -150,8 +166,10 @@ class _RateBase(_Strict):
     @field_validator("n")
     @classmethod
     def _n(cls, v):
-        if v < 0:
-            raise ValueError(f"the pressure exponent must be >= 0, got {v}")
+        # n < 0 is real over a pressure range (plateau and mesa propellants, KNSB's middle tabs);
+        # the quasi-steady chamber is stable for any n < 1
+        if v <= -1:
+            raise ValueError(f"the pressure exponent must be > -1, got {v}")
         if v >= 1:
             raise ValueError(f"n = {v}: n >= 1 makes the quasi-steady pressure undefined")
         return v
@@ -169,8 +187,8 @@ class RateSpec(_RateBase):
 class TabSpec(_RateBase):
     """One tab of a piecewise law: ``{a_ref, p_ref, n, p_min, p_max}``."""
 
-    p_min: Pressure = 0.0
-    p_max: Pressure = math.inf
+    p_min: PressureBound = 0.0
+    p_max: PressureBound = math.inf
 
 
 BurnRateSpec = Annotated[
@@ -332,6 +350,7 @@ class UncertaintySpec(_Strict):
     efficiency: float = Field(0.0, ge=0)
     burn_area: float = Field(0.0, ge=0)
     burn_area_shape: float = Field(0.0, ge=0)
+    web_spread: float = Field(0.1, ge=0)
 
 
 class BaselineSpec(_Strict):
