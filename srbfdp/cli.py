@@ -318,7 +318,8 @@ def main(argv: list[str] | None = None) -> int:
     except SrbfdpError as exc:
         if debug:
             raise
-        print(f"srbfdp: error: {exc.one_line()}", file=sys.stderr)
+        line = " ".join(exc.one_line().splitlines())  # one line, whatever a file name or key holds
+        print(f"srbfdp: error: {line}", file=sys.stderr)
         return exc.exit_code
     except typer.Exit as exc:
         return exc.exit_code

@@ -416,6 +416,9 @@ def _suggest(loc: tuple) -> str:
     return f"unknown field; valid fields here: {', '.join(valid)}"
 
 
+_PLAIN_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+
+
 def _dotted(loc: tuple) -> str:
     out = ""
     for part in loc:
@@ -424,7 +427,10 @@ def _dotted(loc: tuple) -> str:
         elif part in _TAGS:
             continue
         else:
-            out += ("." if out else "") + str(part)
+            key = str(part)
+            if not _PLAIN_KEY.match(key):  # an odd key ('', spaces, a newline): quoted, visible, one line
+                key = repr(key)
+            out += ("." if out else "") + key
     return out
 
 
