@@ -27,6 +27,38 @@ class AnalyzeOptions:
     web_calibration: bool = True
 
 
+#: Analysis rate floor [Hz]; the analysis also keeps at least 20 samples per chamber time constant.
+MIN_ANALYSIS_RATE = 2000.0
+
+
+def decimate_firing(firing: Firing, motor: Motor) -> tuple[Firing, str | None]:
+    """Block means of a fast-sampled firing down to the analysis rate.
+
+    Algorithm C resolves the chamber (time constant tau0, milliseconds) and the hole growth
+    (seconds); samples much faster than tau0/20 add only noise, which block averaging reduces by
+    sqrt(q). The analysis rate is max(2 kHz, 20/tau0); a slower record is left as it is.
+    """
+    from ..model.ldpm import chamber_time_constant
+
+    t = firing.time
+    if t.size < 2:
+        return firing, None
+    rate = (t.size - 1) / (t[-1] - t[0])
+    target = max(MIN_ANALYSIS_RATE, 20.0 / chamber_time_constant(motor))
+    q = int(rate // target)
+    if q < 2:
+        return firing, None
+    m = t.size // q
+
+    def block(x):
+        return x[: m * q].reshape(m, q).mean(axis=1)
+
+    flags = None if firing.flags is None else firing.flags[: m * q].reshape(m, q).any(axis=1)
+    out = replace(firing, time=block(t), pressure=block(firing.pressure),
+                  thrust=None if firing.thrust is None else block(firing.thrust), flags=flags)
+    return out, f"analysed at {rate / q:.0f} Hz: block means of {q} samples of the {rate:.0f} Hz record"
+
+
 def check_ignition(firing: Firing, motor: Motor) -> None:
     """A firing must show a burn: the pressure must rise clearly above ambient."""
     p = firing.pressure
@@ -60,6 +92,7 @@ def analyze_firing(
     if options.method not in ("dynamic", "quasi-steady"):
         raise OptionError(f"unknown method {options.method!r}; use dynamic or quasi-steady", field="--method")
     check_ignition(firing, motor)
+    firing, note = decimate_firing(firing, motor)
     t, p, F = firing.time, firing.pressure, firing.thrust
     window = rc.find_burn_window(t, p, motor.ambient_pressure)
     if options.calibrate_until is not None and not (window.ignition < options.calibrate_until <= t[-1]):
@@ -67,7 +100,7 @@ def analyze_firing(
             f"{options.calibrate_until:g} s is outside the burn ({window.ignition:.3g}-{window.burnout:.3g} s)",
             field="--calibrate-until",
         )
-    notes: list[str] = list(firing.notes)
+    notes: list[str] = list(firing.notes) + ([note] if note else [])
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
     web_ref = _calibration_web(t, p, motor, window, calib)

@@ -70,6 +70,17 @@ def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
         tu = np.arange(t[0], t[-1] + 0.5 * h, h)
         yu = np.interp(tu, t, y)
     n = int(round(window_s / h))
+    if n > _MAX_WINDOW and yu.size >= 4 * _MAX_WINDOW:
+        # a long window on a fast-sampled trace: the same smoothing on block means (the cost of
+        # a direct filter grows as N * window), interpolated back to the samples
+        q = n // (_MAX_WINDOW // 2)
+        m = yu.size // q
+        yc = yu[: m * q].reshape(m, q).mean(axis=1)
+        tc = tu[: m * q].reshape(m, q).mean(axis=1)
+        nc = max(int(round(window_s / (h * q))) | 1, order + 3 if (order + 3) % 2 else order + 4)
+        oc = savgol_filter(yc, min(nc, m if m % 2 else m - 1), order, deriv=deriv, delta=h * q, mode="interp")
+        out = np.interp(tu, tc, oc)
+        return out if uniform else np.interp(t, tu, out)
     n = max(n | 1, order + 3 if (order + 3) % 2 else order + 4)
     if n > yu.size:
         n = yu.size if yu.size % 2 else yu.size - 1
@@ -78,6 +89,10 @@ def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
     else:
         out = savgol_filter(yu, n, order, deriv=deriv, delta=h, mode="interp")
     return out if uniform else np.interp(t, tu, out)
+
+
+#: Longest Savitzky-Golay window applied directly, in samples.
+_MAX_WINDOW = 201
 
 
 def find_burn_window(t: np.ndarray, p: np.ndarray, ambient_pressure: float) -> BurnWindow:

@@ -335,6 +335,19 @@ def exit_pressure_ratio(eps, gamma):
 # --------------------------------------------------------------------------------------------
 # thrust and mass flow
 # --------------------------------------------------------------------------------------------
+def _exit_pressure_ratio_many(e, g):
+    """p_e/p0 for many expansion ratios: through a 513-point table over their range when the
+    array is long and gamma scalar (a throat that ablates sweeps a narrow range of eps; the
+    table's linear interpolation is within 1e-8 there), else directly."""
+    if e.size < 20000 or g.ndim != 0:
+        return exit_pressure_ratio(e, g)
+    lo, hi = float(np.min(e)), float(np.max(e))
+    if not (np.isfinite(lo) and np.isfinite(hi)) or hi > 1.5 * lo or hi == lo:
+        return exit_pressure_ratio(e, g)
+    grid = np.linspace(lo, hi, 513)
+    return np.interp(e, grid, exit_pressure_ratio(grid, g))
+
+
 def thrust_coefficient(gamma, eps, chamber_pressure, ambient_pressure=101325.0):
     """Thrust coefficient of a choked, ideally expanding nozzle (MODEL.md, thrust).
 
@@ -366,7 +379,7 @@ def thrust_coefficient(gamma, eps, chamber_pressure, ambient_pressure=101325.0):
     e = np.asarray(eps, dtype=float)
     p = np.asarray(chamber_pressure, dtype=float)
     pa = np.asarray(ambient_pressure, dtype=float)
-    pe_p = exit_pressure_ratio(e, g)
+    pe_p = _exit_pressure_ratio_many(e, g)
     mom = vandenkerckhove(g) * np.sqrt(2.0 * g / (g - 1.0) * (1.0 - pe_p ** ((g - 1.0) / g)))
     with np.errstate(divide="ignore", invalid="ignore"):
         cf = mom + e * (pe_p - pa / p)

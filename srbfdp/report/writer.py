@@ -83,6 +83,17 @@ def _write_csv(df: pd.DataFrame, path: Path) -> None:
         pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(include_header=False))
 
 
+def _write_parquet(df: pd.DataFrame, path: Path) -> None:
+    """Parquet through arrow directly (pandas adds its own metadata pass)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if not all(isinstance(c, str) for c in df.columns):
+        df.to_parquet(path, index=False)
+        return
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), path)
+
+
 def _write_contents(
     tmp: Path,
     summary: Mapping[str, Any],
@@ -90,10 +101,16 @@ def _write_contents(
     figures: Mapping[str, Any],
     html: str | None,
 ) -> None:
-    for stem, df in tables.items():
+    # the table files are independent and arrow releases the GIL: write them side by side
+    from concurrent.futures import ThreadPoolExecutor
+
+    for stem in tables:
         _check_name(stem, "table")
-        _write_csv(df, tmp / f"{stem}.csv")
-        df.to_parquet(tmp / f"{stem}.parquet", index=False)
+    jobs = [(_write_csv, df, tmp / f"{stem}.csv") for stem, df in tables.items()]
+    jobs += [(_write_parquet, df, tmp / f"{stem}.parquet") for stem, df in tables.items()]
+    with ThreadPoolExecutor(max_workers=min(4, max(len(jobs), 1))) as pool:
+        for fut in [pool.submit(fn, df, path) for fn, df, path in jobs]:
+            fut.result()
     if figures:
         plots = tmp / "plots"
         plots.mkdir()
