@@ -245,6 +245,55 @@ def batch(
         raise typer.Exit(code)
 
 
+@app.command()
+def track(
+    firing: Annotated[Path, typer.Argument(help="Firing file (.csv or .parquet), uniformly sampled.")],
+    motor: MotorOpt = None,
+    window: Annotated[str, typer.Option(help="Window length (e.g. 0.1s, 100ms).")] = "0.1s",
+    out: OutDirOpt = None,
+    force: ForceOpt = False,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+):
+    """Follow the effective throat area and the noise intensity window by window; find abrupt changes.
+
+    Example: srbfdp track sim.csv --motor configs/subscale-demo.yaml --window 0.1s --out reports/sim-track
+    """
+    import numpy as np
+
+    from .commands_infer import run_track
+
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    run = run_track(firing, motor_path=motor, out=out, window=parse_time(window, "--window"), force=force, reader=reader)
+    r = run.result
+    ch = ", ".join(f"{t:.3f} s" for t in r.changes) or "none"
+    _console().print(f"{r.time.size} windows of {r.window:g} s, step {r.step * 1e3:.3g} ms x{r.decimation}; "
+                     f"median s_et {float(np.median(r.area)) * 1e6:.2f} mm^2; changes: {ch}; report {run.report}")
+
+
+@app.command()
+def calibrate(
+    firings: Annotated[list[Path], typer.Argument(help="Nominal firing file(s) of the same motor.")],
+    motor: Annotated[Path, typer.Option("--motor", "-m", help="Motor design to calibrate (.yaml or .ric).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Calibrated design to write (.yaml).")],
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing design file.")] = False,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+):
+    """Learn c*, a_ref (and a_ref*c*), the nozzle ablation speed and the noise intensity from nominal firings.
+
+    Example: srbfdp calibrate nominal1.csv nominal2.csv --motor configs/subscale-demo.yaml --out calibrated.yaml
+    """
+    from .commands_infer import run_calibrate
+
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    run = run_calibrate(firings, motor_path=motor, out=out, force=force, reader=reader)
+    print(run.text)
+    print(f"wrote {run.out}")
+
+
 class _Stages:
     """A rich status line that names the stage of a long analysis (only for big files)."""
 

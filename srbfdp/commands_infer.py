@@ -1,0 +1,225 @@
+"""Library entry points of ``srbfdp track`` and ``srbfdp calibrate``: read, call the core, write.
+
+The CLI (:mod:`srbfdp.cli`) is a thin shell over :func:`run_track` and :func:`run_calibrate`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import OptionError
+from .pipeline import ReaderOptions, beside_design, check_target, default_report_dir, load_motor, read
+
+__all__ = ["TrackRun", "CalibrateRun", "run_track", "run_calibrate", "track_table", "track_summary",
+           "calibration_text"]
+
+TRACK_COLUMNS = ("time_s", "effective_throat_area_m2", "effective_throat_area_std_m2", "noise_intensity")
+
+
+@dataclass
+class TrackRun:
+    result: object  # srbfdp.inference.track.TrackResult
+    summary: dict
+    report: Path | None
+
+
+@dataclass
+class CalibrateRun:
+    posterior: object  # srbfdp.inference.calibrate.CalibrationPosterior
+    out: Path | None
+    text: str
+
+
+def _sha256(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def track_table(result):
+    """``track.csv``: exactly the CONTRACT.md columns (SI; D in Pa^2/s)."""
+    import pandas as pd
+
+    return pd.DataFrame({
+        "time_s": result.time, "effective_throat_area_m2": result.area,
+        "effective_throat_area_std_m2": result.area_std, "noise_intensity": result.noise_intensity,
+    }, columns=list(TRACK_COLUMNS))
+
+
+def track_summary(result, firing: str, motor) -> dict:
+    """``summary.json`` of a track report: ``changes_s`` plus what was chosen and why."""
+    from .report.summary import default_versions
+
+    return {
+        "schema": "srbfdp.track/1",
+        "firing": firing,
+        "motor": motor.name,
+        "motor_source": motor.source,
+        "method": "sequential dynamical inference of Eq. 20 (effective throat s_et, noise intensity D)",
+        "changes_s": list(result.changes),
+        "changes": result.change_details(),
+        "window_s": result.window,
+        "n_windows": int(result.time.size),
+        "span_s": list(result.span),
+        "step_s": result.step,
+        "decimation": result.decimation,
+        "relaxation_rate_per_s": result.relaxation_rate,
+        "lambda_h": result.relaxation_rate * result.step * result.decimation,
+        "sensor_noise_std_Pa": result.sensor_noise_std,
+        "inflation_relative_per_window": result.inflation,
+        "false_alarm_per_window": result.false_alarm,
+        "change_test": "innovation q_k = g^T (A + A Sigma_prior A)^+ g > chi2.isf(false_alarm, dof); "
+                       "flagged runs merge; dated at the start of the first flagged window",
+        "throat_area0_m2": result.throat_area0,
+        "effective_throat_area_median_m2": float(_median(result.area)),
+        "noise_intensity_median_Pa2_s": float(_median(result.noise_intensity)),
+        **result.burn,
+        "units": {"time_s": "s", "effective_throat_area_m2": "m2", "effective_throat_area_std_m2": "m2",
+                  "noise_intensity": "Pa^2/s"},
+        "notes": list(result.notes),
+        "versions": default_versions(),
+    }
+
+
+def _median(x):
+    import numpy as np
+
+    return np.median(x) if len(x) else float("nan")
+
+
+def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, force: bool = False,
+              reader: ReaderOptions | None = None, write: bool = True) -> TrackRun:
+    """``srbfdp track``: read a firing and its design, track s_et and D, write the report folder.
+
+    Parameters
+    ----------
+    firing_path : path
+        The firing (.csv or .parquet).
+    motor_path : path, optional
+        The design; default the one beside the firing (CONTRACT.md).
+    out : path, optional
+        Report folder; default ``reports/<stem>/``.
+    window : float
+        Window length. [s]
+    """
+    from .inference.track import track
+
+    out_dir = Path(out) if out is not None else default_report_dir(firing_path)
+    if write:
+        check_target(out_dir, force)
+    mpath = Path(motor_path) if motor_path else beside_design(firing_path)
+    motor = load_motor(mpath)
+    firing = read(firing_path, reader, motor.ambient_pressure)
+    result = track(firing.time, firing.pressure, motor, window=window)
+    summary = track_summary(result, str(firing_path), motor)
+    summary["inputs"] = {"firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict()}
+    report = None
+    if write:
+        from .report.html import render_html
+        from .report.infer_plots import change_pdf_figure, track_figure
+        from .report.plots import figure_png
+        from .report.writer import write_report
+
+        figs = {"track.png": track_figure(result), "change_posteriors.png": change_pdf_figure(result)}
+        pngs = {k: figure_png(v) for k, v in figs.items()}
+        table = track_table(result)
+        html = render_html(f"srbfdp track: {Path(firing_path).name}", summary, pngs, summary["inputs"],
+                           summary["versions"], {"track": table})
+        report = write_report(out_dir, summary=summary, tables={"track": table}, figures=pngs, html=html,
+                              force=force)
+    return TrackRun(result=result, summary=summary, report=report)
+
+
+def calibration_text(post) -> str:
+    """Posterior mean and spread, identifiable combinations and correlations, as printed."""
+    d = post.design.propellant
+    c = post.motor.propellant
+    lines = [
+        f"c*        {d.cstar:9.2f} -> {c.cstar:9.2f} m/s   (+- {post.cstar_rel_std:.2%})",
+        "a_ref     " + ", ".join(f"{a.a_ref * 1e3:.4g} -> {b.a_ref * 1e3:.4g} mm/s" for a, b in zip(d.burn_rate.tabs, c.burn_rate.tabs))
+        + f"   (x{post.a_scale:.4f}, +- {post.a_rel_std:.2%})",
+        f"a_ref*c*  x{post.a_cstar_scale:.4f}   (+- {post.a_cstar_rel_std:.2%})",
+        f"corr(ln c*, ln a_ref) = {post.correlation:+.3f}",
+    ]
+    if post.ablation_scale is not None:
+        lines.append(f"nozzle ablation speed scale {post.ablation_scale:.3g} +- {post.ablation_scale_std:.2g}"
+                     + (f" -> v_ref {post.ablation_speed:.3g} m/s" if post.ablation_identified else " (not identified; design kept)"))
+    for f, D in zip(post.firings, post.D):
+        extra = f", D = {D:.3g} Pa^2/s" if D is not None else ""
+        if f.level is not None:
+            extra += (f", quasi-steady level x{f.level:.4f} +- {f.level_se / f.level:.2%} (scatter along the burn "
+                      f"{f.level_scatter:.1%}, drift {f.level_trend:+.1%})")
+        lines.append(f"  {Path(f.source).name}: {f.regime}, step {f.step * 1e3:.3g} ms x{f.decimation}, "
+                     f"web scale {f.web_scale:.4f} +- {f.web_scale_sigma:.1%}{extra}")
+    lines.append("identifiable:")
+    lines += [f"  - {s}" for s in post.identifiable]
+    return "\n".join(lines)
+
+
+def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
+                  reader: ReaderOptions | None = None) -> CalibrateRun:
+    """``srbfdp calibrate``: posterior of the nominal parameters; writes the calibrated design YAML.
+
+    Parameters
+    ----------
+    firing_paths : list of path
+        Nominal firings of the same motor design.
+    motor_path : path
+        The design to calibrate (.yaml or .ric).
+    out : path, optional
+        Calibrated design (.yaml); nothing is written without it.
+    """
+    from . import __version__
+    from .inference.calibrate import PRIOR_STD, WEB_SIGMA, calibrate_firings
+    from .io.design import save_design
+
+    paths = [Path(p) for p in firing_paths]
+    if not paths:
+        raise OptionError("give at least one nominal firing", field="FIRING")
+    if out is not None:
+        out = Path(out)
+        if out.suffix.lower() not in (".yaml", ".yml"):
+            raise OptionError("the calibrated design must end in .yaml or .yml", field="--out")
+        if out.exists() and not force:
+            from .errors import ReportExistsError
+
+            raise ReportExistsError("exists already; use --force to replace it", source=str(out))
+    motor = load_motor(motor_path)
+    data = []
+    for p in paths:
+        f = read(p, reader, motor.ambient_pressure)
+        data.append((f.time, f.pressure, str(p)))
+    post = calibrate_firings(data, motor)
+    text = calibration_text(post)
+    if out is not None:
+        s = post.summary()
+        provenance = {
+            "method": "srbfdp calibrate: Eq. 20 linear in (c*, a c*^2, a) by dynamical inference (Eq. 13-16) "
+                      "where the sampling resolves the chamber, the quasi-steady level where it does not, "
+                      "and the web burn time; Gaussian in (ln c*, ln a_ref)",
+            "software": f"srbfdp {__version__}",
+            "design": str(motor_path),
+            "firings": [{"path": str(p), "sha256": _sha256(p)} for p in paths],
+            "reader": (reader or ReaderOptions()).as_dict(),
+            "prior_relative_std": PRIOR_STD,
+            "web_sigma": WEB_SIGMA,
+            "design_values": {"cstar": motor.propellant.cstar, "a_ref": [t.a_ref for t in motor.propellant.burn_rate.tabs],
+                              "ablation_v_ref": motor.nozzle.ablation.v_ref},
+            "a_ref_x_cstar": s["a_ref_x_cstar"],
+            "correlation_ln_cstar_ln_a_ref": post.correlation,
+            "nozzle_ablation": s["nozzle_ablation"],
+            "noise_intensity_Pa2_s": {Path(f.source).name: D for f, D in zip(post.firings, post.D)},
+            "identifiable": post.identifiable,
+            "per_firing": s["firings"],
+            "uncertainty_note": "uncertainty.cstar and uncertainty.a_ref are the marginal relative spreads; "
+                                "they are strongly anti-correlated (see correlation), the product's spread is "
+                                "a_ref_x_cstar.rel_std",
+        }
+        comments = (f"Calibrated by srbfdp calibrate from {len(paths)} nominal firing(s) of {motor.name}.\n"
+                    + text)
+        save_design(post.motor, out, comments=comments, extra={"calibration": provenance})
+    return CalibrateRun(posterior=post, out=out, text=text)
