@@ -119,3 +119,24 @@ def test_real_openmotor_firings(tmp_path):
                                ("c*", a.cstar, b.cstar, a.cstar_rel_std, b.cstar_rel_std)):
         z = abs(np.log(x / y)) / np.hypot(sx, sy)
         assert z < 2.0, f"{what}: o3100 {x:.4g} vs o3800 {y:.4g} differ by {z:.1f} sigma"
+
+
+HANARO_DESIGN = Path(__file__).resolve().parent / "data" / "hanaro_knsb.yaml"
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason="../shared/realdata not present")
+def test_real_hanaro_knsb(tmp_path):
+    from srbfdp.commands_infer import run_calibrate
+    from srbfdp.pipeline import ReaderOptions
+
+    if not HANARO_DESIGN.is_file():
+        pytest.skip("tests/data/hanaro_knsb.yaml not present")
+    d = REAL / "hanaro_knsb"
+    reader = ReaderOptions(pressure_unit="bar", thrust_path=str(d / "KNSB_250220_thrust.csv"))
+    run = run_calibrate([d / "KNSB_250220_pressure.csv"], motor_path=HANARO_DESIGN, out=tmp_path / "k.yaml", reader=reader)
+    post = run.posterior
+    assert post.firings[0].regime == "quasi-steady", "100 Hz does not resolve this chamber (lambda h ~ 0.7)"
+    for v in (post.cstar, post.a_scale, post.a_cstar_scale):
+        assert np.isfinite(v) and v > 0
+    assert 0 < post.a_cstar_rel_std < 0.5
+    assert load_design(tmp_path / "k.yaml").propellant.cstar == pytest.approx(post.cstar, rel=1e-9)

@@ -63,7 +63,7 @@ from ..errors import ConvergenceError, InputError
 from ..motor import Ablation, Motor
 from .bayes import (LinearDriftModel, _Stats, _chol_solve, _inv_spd, _stats, block_average_variance_factor,
                     decimate_for_inference, increments)
-from .track import REFUSE_LAMBDA_H, burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
+from .track import burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
 
 __all__ = ["FiringEvidence", "CalibrationPosterior", "calibrate_firings", "eq20_parameter_model",
            "PRIOR_STD", "WEB_SIGMA", "ABLATION_BASIS_SPEED"]
@@ -76,6 +76,8 @@ WEB_SIGMA = 0.01
 ABLATION_BASIS_SPEED = 1.0e-5
 #: The ablation speed is called identified when its scale's posterior sd is below this [-].
 ABLATION_IDENTIFIED_SD = 0.3
+#: The dynamic path needs lambda h at most this (midpoint bias (lambda h)^2/12 <= 0.75 %) [-].
+DYNAMIC_MAX_LAMBDA_H = 0.3
 #: Tail-off data are used while p exceeds this multiple of the ambient pressure (choked flow) [-].
 TAIL_PRESSURE_RATIO = 3.0
 
@@ -235,7 +237,7 @@ def eq20_parameter_model(terms, motor: Motor, t, p, *, rate_scale: float, burnou
                             5, 1, COEF_NAMES, None, "Eq. 20 linear in (c*, c*_burn, c*_burn w, a c*^2, a), design units")
 
 
-def _prepare(t, p, motor: Motor, source: str):
+def _prepare(t, p, motor: Motor, max_lambda_h: float):
     """Burn window, web scale, terms, relaxation rate and the regime of one firing."""
     from ..diagnose import calibration as cal
     from ..diagnose.reconstruct import find_burn_window, uniform_step as rc_step
@@ -251,11 +253,12 @@ def _prepare(t, p, motor: Motor, source: str):
     terms = burn_terms(t, p, motor, bw.ignition, f_w)
     inside = (t >= bw.settled) & (t <= bw.burnout)
     lam = float(np.percentile(relaxation_rate(terms, t[inside], p[inside]), 95)) if inside.any() else np.inf
-    regime = "dynamic" if (uniform and lam * h <= REFUSE_LAMBDA_H) else "quasi-steady"
+    regime = "dynamic" if (uniform and lam * h <= max_lambda_h) else "quasi-steady"
     if regime == "quasi-steady":
         notes.append(f"step {h * 1e3:.3g} ms against a chamber relaxation time {1e3 / lam:.3g} ms "
-                     f"(lambda h = {lam * h:.2g}{'' if uniform else ', irregular sampling'}): every sample is in "
-                     "equilibrium; only the quasi-steady level (a c*) and the burn time (a) are used")
+                     f"(lambda h = {lam * h:.2g}, dynamics used up to {max(max_lambda_h, 0):g}{'' if uniform else ', irregular sampling'}): the "
+                     "chamber dynamics are not resolved; only the quasi-steady level (a c*) and the burn time (a) "
+                     "are used")
     return bw, f_w, web_sigma, terms, lam, h, regime, notes
 
 
@@ -344,7 +347,7 @@ def _quasi_steady_level(t, p, motor, bw, terms, rate_scale):
 
 
 def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
-                      web_sigma: float | None = None) -> CalibrationPosterior:
+                      web_sigma: float | None = None, quasi_steady_only: bool = False) -> CalibrationPosterior:
     """Posterior of c*, a (and a c*), the nozzle ablation scale and D from nominal firings.
 
     Parameters
@@ -358,6 +361,9 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
     web_sigma : float, optional
         One-sigma of the web burn-rate scale as a measurement of a/a_d; default
         :data:`WEB_SIGMA` with the step over the burn time in quadrature. [-]
+    quasi_steady_only : bool
+        Use every firing through its quasi-steady level and burn time only (also the fallback
+        when the dynamic fit gives a non-positive coefficient).
 
     Returns
     -------
@@ -369,7 +375,7 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
     prep = []
     for t, p, src in firings:
         try:
-            prep.append((t, p, src, *_prepare(t, p, motor, src)))
+            prep.append((t, p, src, *_prepare(t, p, motor, -1.0 if quasi_steady_only else DYNAMIC_MAX_LAMBDA_H)))
         except InputError as exc:
             raise type(exc)(exc.message, source=exc.source or src, field=exc.field) from None
     f_ws = np.array([x[4] for x in prep])
@@ -414,6 +420,11 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
         except ConvergenceError as exc:
             raise ConvergenceError(f"calibration: {exc}") from None
         u1, u1b, u1w, u2 = c[0], c[1], c[2], c[3]
+        if min(u1, u1b, u2) <= 0:
+            notes.append(f"dynamic fit gave non-physical coefficients (u = {np.round(c, 4).tolist()}): the "
+                         "resolved firings were used through their quasi-steady level instead")
+            post = calibrate_firings(firings, motor, prior_std=prior_std, web_sigma=web_sigma, quasi_steady_only=True)
+            return dataclasses.replace(post, notes=tuple(notes) + post.notes)
         # (u1, u1b, u2) -> (l_c, l_a): l_c = ln u1, l_a = ln rate_scale + ln u2 - ln u1b - ln u1
         J = np.array([[1.0 / u1, 0.0, 0.0], [-1.0 / u1, -1.0 / u1b, 1.0 / u2]])
         C = J @ cov[np.ix_([0, 1, 3], [0, 1, 3])] @ J.T
