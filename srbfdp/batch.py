@@ -159,10 +159,10 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
                 found.append((p, p.relative_to(root).as_posix()))
     found.sort(key=lambda t: t[1])
     names = report_names([rel for _, rel in found])
+    from .pipeline import beside_design
+
     tasks = []
     for (p, rel), name in zip(found, names):
-        from .pipeline import beside_design
-
         try:
             design, err = beside_design(p), None
         except DesignError as exc:
