@@ -377,6 +377,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("srbfdp: interrupted", file=sys.stderr)
         return 130
+    except PermissionError as exc:  # an output (or input) the user may not write or read: usage, not a bug
+        if debug:
+            raise
+        print(f"srbfdp: error: {exc.filename or ''}: permission denied; choose another --out folder", file=sys.stderr)
+        return 2
     except Exception as exc:  # click usage errors and the unexpected
         usage, aborts = _click_exceptions()
         if isinstance(exc, aborts):

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DesignError, OptionError, ReportExistsError
+from .errors import DesignError, FiringFileError, OptionError, ReportExistsError
 from .motor import Motor
 from .results import AnalysisResult, Firing
 
@@ -109,6 +109,9 @@ def analyze(
     from .diagnose.analysis import AnalyzeOptions, analyze_firing
 
     tick = progress or (lambda stage: None)
+    if Path(firing_path).is_dir():
+        raise FiringFileError("is a folder, not a firing file; use `srbfdp batch` for a folder of firings",
+                              source=str(firing_path))
     timings: dict[str, float] = {}
     t0 = _time.perf_counter()
     out_dir = Path(out) if out is not None else default_report_dir(firing_path)
@@ -170,6 +173,24 @@ def simulate_to_file(
     for name, v in (("--pressure-noise", pressure_noise), ("--thrust-noise", thrust_noise), ("--process-noise", process_noise)):
         if not (0.0 <= v < 0.5):
             raise OptionError(f"must be a fraction between 0 and 0.5, got {v}", field=name)
+    if not (np.isfinite(rate) and 0.0 < rate <= 2.0e6):
+        raise OptionError(f"must be a positive sampling rate up to 2 MHz, got {rate}", field="--rate")
+    if duration is not None and not (np.isfinite(duration) and 0.0 < duration <= 3600.0):
+        raise OptionError(f"must be between 0 and 3600 s, got {duration}", field="--duration")
+    if duration is not None and duration * rate > 5.0e7:
+        raise OptionError(f"{duration:g} s at {rate:g} Hz is {duration * rate:.3g} samples; keep it under 5e7",
+                          field="--rate")
+    if fault is not None:
+        checks = (("--onset", fault.get("onset"), 0.0, False), ("--initial-radius", fault.get("initial_radius"), 0.0, True),
+                  ("--delay", fault.get("delay"), 0.0, False), ("--erosion-rate", fault.get("erosion_rate"), 0.0, False))
+        for name, v, lo, strict in checks:
+            if v is None:
+                continue
+            if not np.isfinite(v) or v < lo or (strict and v == lo):
+                raise OptionError(f"must be {'positive' if strict else 'zero or positive'}, got {v}", field=name)
+        m_exp = fault.get("erosion_exponent", 0.0)
+        if not (np.isfinite(m_exp) and -5.0 <= m_exp <= 5.0):
+            raise OptionError(f"must be a number between -5 and 5, got {m_exp}", field="--erosion-exponent")
     motor = load_motor(motor_path)
     spec = None
     if fault is not None:

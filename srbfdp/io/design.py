@@ -260,7 +260,7 @@ class FinocylSpec(BatesSpec):
     fin_count: int = Field(ge=0)
     fin_width: Length = 0.0
     fin_length: Length = 0.0
-    map_dim: int = Field(g.MAP_DIM_DEFAULT, ge=50)
+    map_dim: int = Field(g.MAP_DIM_DEFAULT, ge=50, le=4000)
 
 
 GeometrySpec = Annotated[
