@@ -294,6 +294,45 @@ def calibrate(
     print(f"wrote {run.out}")
 
 
+@app.command()
+def predict(
+    firing: Annotated[Path, typer.Argument(help="Firing file (.csv or .parquet).")],
+    motor: MotorOpt = None,
+    at: Annotated[Optional[str], typer.Option(help="Use the data up to TIME only (default: all); a list 3,3.5,4 for a series.")] = None,
+    horizon: Annotated[Optional[str], typer.Option(help="Predict DURATION past --at (e.g. 3s).")] = None,
+    to: Annotated[Optional[str], typer.Option(help="Predict up to TIME on the firing's clock (e.g. 8s).")] = None,
+    model: Annotated[str, typer.Option(help="auto, polynomial, disk_edge or circular.")] = "auto",
+    samples: Annotated[int, typer.Option(help="Posterior samples carried forward.")] = 1000,
+    replay: Annotated[Optional[str], typer.Option(help="Cut-offs every STEP from the onset (a series; e.g. 0.5s).")] = None,
+    out: OutDirOpt = None,
+    force: ForceOpt = False,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+):
+    """Predict hole area, pressure and thrust from the data up to --at; score it where the data go on.
+
+    Example: srbfdp predict sample_firings/forward_breach.csv --at 5s --to 8s
+    """
+    from .prognose.run import run_predict
+
+    if (horizon is None) == (to is None):
+        raise OptionError("give exactly one of --horizon DURATION or --to TIME", field="--to")
+    at_list = None
+    at_s = None
+    if at is not None and "," in at:
+        at_list = [parse_time(a.strip(), "--at") for a in at.split(",") if a.strip()]
+    else:
+        at_s = parse_time(at, "--at")
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    run = run_predict(firing, motor_path=motor, at=at_s, horizon=parse_time(horizon, "--horizon"), to=parse_time(to, "--to"),
+                      model=model, samples=samples, out=out, force=force, reader=reader,
+                      replay=parse_time(replay, "--replay"), at_list=at_list)
+    from .prognose.run import print_prediction
+
+    print_prediction(run, _console())
+
+
 class _Stages:
     """A rich status line that names the stage of a long analysis (only for big files)."""
 
@@ -343,9 +382,15 @@ def _print_analysis(run) -> None:
 
 def _click_exceptions() -> tuple[tuple[type, ...], tuple[type, ...]]:
     """(usage errors, aborts) of click and of the copy of click that typer >= 0.2x vendors."""
-    import click
-
-    usage, aborts = [click.ClickException], [click.exceptions.Abort, typer.Abort]
+    usage: list[type] = []
+    aborts: list[type] = [typer.Abort]
+    try:  # the public click, when installed (typer < 0.2x depends on it)
+        import click
+    except ImportError:
+        pass
+    else:
+        usage.append(click.ClickException)
+        aborts.append(click.exceptions.Abort)
     try:
         from typer._click import exceptions as vendored
     except ImportError:  # typer on the public click

@@ -246,6 +246,8 @@ class Baseline:
     correction: np.ndarray  # k(R) [-], multiplies S_b(R) a c*
     spread: np.ndarray  # one-sigma of k(R) [-]
     sources: tuple[str, ...] = ()
+    # nominal ratio of the load cell's throat F/(eta C_F p) to the ablation law's along the web [-]
+    thrust_correction: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

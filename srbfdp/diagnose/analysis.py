@@ -103,18 +103,31 @@ def analyze_firing(
     notes: list[str] = list(firing.notes) + ([note] if note else [])
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
+    baseline = _baseline(motor, nominal, options, notes)
     web_ref = _calibration_web(t, p, motor, window, calib)
+    level_sigma = cal.web_scale_sigma(t, window) if baseline is not None else calib.flow_scale_sigma
     rec = rc.reconstruct(
         t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
-        flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma, web_ref=web_ref,
+        flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
     )
     h, _ = rc.uniform_step(t)
     burn_time = window.burnout - window.ignition
     block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
+    if baseline is not None:
+        past = rec.active & ((rec.web > baseline.web[-1]) | (rec.web < baseline.web[0]))
+        if past.any():
+            notes.append(
+                f"the burn runs past the baseline's web ({baseline.web[0] * 1e3:.2f}-{baseline.web[-1] * 1e3:.2f} mm) "
+                f"for {past.mean():.0%} of its samples: there the correction is held at its edge and the design's "
+                "shape uncertainty applies")
+        calib = replace(calib, details={**calib.details, "baseline": {
+            "sources": list(baseline.sources), "web_m": [float(baseline.web[0]), float(baseline.web[-1])],
+            "correction_range": [float(np.min(baseline.correction)), float(np.max(baseline.correction))],
+            "spread_max": float(np.max(baseline.spread)),
+            "smoother": "cubic smoothing spline, penalty by generalised cross-validation"}})
     s_t0 = motor.nozzle.throat_area
     # what the model cannot resolve: the calibration's own spread and the design curve's shape error
-    shape = rc.design_shape_sigma(rec.web, motor, web_ref)
-    cal_sigma = np.abs(rec.effective_throat_area) * np.hypot(calib.flow_scale_sigma or 0.0, shape)
+    cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
     det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                              delta=options.delta, threshold=options.threshold)
     # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
@@ -127,6 +140,10 @@ def analyze_firing(
     by_dir = None
     if F is not None:
         k_f = calib.thrust_scale or 1.0
+        if baseline is not None and baseline.thrust_correction is not None:
+            # relative to the sister's nominal course of the load cell's throat, along the web; the
+            # ablation law's throat times k_F(R) is the nominal throat the load cell shows
+            k_f = np.interp(rec.web, baseline.web, baseline.thrust_correction)
         by_dir = {
             d: cal.thrust_throat(t, p, F, motor, rec.effective_throat_area, axial_sign=s) / k_f
             for d, s in (("radial", 0.0), ("forward", -1.0), ("aft", 1.0))
@@ -141,7 +158,7 @@ def analyze_firing(
         # the throat changed: read the hole against the throat the load cell sees
         rec = rc.reconstruct(
             t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
-            flow_scale=calib.flow_scale, flow_scale_sigma=calib.flow_scale_sigma, web_ref=web_ref,
+            flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
             throat=rc.savgol_smooth(t, by_dir["radial"], block),
         )
         det2 = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
@@ -155,7 +172,10 @@ def analyze_firing(
         site_for_thrust = None
     else:
         site_for_thrust = site
-    thrust = _thrust(motor, t, p, rec, F, site_for_thrust, calib, detected)
+    k_thrust = calib.thrust_scale or 1.0
+    if baseline is not None and baseline.thrust_correction is not None:
+        k_thrust = np.interp(rec.web, baseline.web, baseline.thrust_correction)
+    thrust = _thrust(motor, t, p, rec, F, site_for_thrust, k_thrust, detected)
     i_max = int(np.argmax(np.where(rec.active, hole, -np.inf))) if rec.active.any() else 0
     breach = Breach(
         detected=bool(detected),
@@ -186,6 +206,22 @@ def analyze_firing(
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
+
+
+def _baseline(motor: Motor, nominal, options, notes: list[str]):
+    """The learned correction k(R): from the sisters given now, else the design's ``baseline:``."""
+    from .baseline import learn_baseline
+
+    if nominal:
+        sources = [getattr(n, "source", "") for n in nominal]
+        base = learn_baseline(nominal, motor, method=options.method, sources=sources)
+        notes.append(f"baseline k(R) learned from {len(nominal)} sister firing(s) over web "
+                     f"{base.web[0] * 1e3:.2f}-{base.web[-1] * 1e3:.2f} mm")
+        return base
+    if motor.baseline is not None:
+        notes.append(f"baseline k(R) from the design (sources: {', '.join(motor.baseline.sources) or 'not given'})")
+        return motor.baseline
+    return None
 
 
 def _calibration_web(t, p, motor: Motor, window, calib) -> float:
@@ -240,13 +276,12 @@ def _calibration(firing, motor, window, options, nominal):
     )
 
 
-def _thrust(motor, t, p, rec, F, site, calib, detected) -> ThrustDecomposition:
+def _thrust(motor, t, p, rec, F, site, k_f, detected) -> ThrustDecomposition:
     from ..model.ldpm import thrust_components
 
     s_h = np.maximum(rec.hole_area, 0.0) if detected else np.zeros_like(rec.hole_area)
     f_noz, f_hole, _ = thrust_components(motor, p, rec.nozzle_throat_area, s_h, site)
-    k_f = calib.thrust_scale or 1.0
-    f_noz = f_noz * k_f  # the nominal eta*s_t the load cell showed
+    f_noz = f_noz * k_f  # the nominal eta*s_t the load cell showed (scalar, or along the web)
     sign = site.axial_sign if site is not None else 0.0
     return ThrustDecomposition(time=t, nozzle=f_noz, hole=f_hole, axial_model=f_noz + sign * f_hole,
                                measured=F, site=site.name if site is not None else None)

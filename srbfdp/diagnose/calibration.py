@@ -60,6 +60,16 @@ class Calibration:
         }
 
 
+def web_scale_sigma(t, window: rc.BurnWindow) -> float:
+    """Relative one-sigma of the web calibration f_a [-]: the web burnout is known to half the
+    spread between the tail-off knee and the steepest fall (or to the sampling step, if larger),
+    over the burn time."""
+    h, _ = rc.uniform_step(np.asarray(t, dtype=float))
+    burn = max(window.burnout - window.ignition, h)
+    knee = window.tail_start if np.isfinite(window.tail_start) else window.burnout
+    return float(max(h, abs(window.burnout - knee)) / burn)
+
+
 def web_burn_rate_scale(t, p, motor: Motor, window: rc.BurnWindow) -> tuple[float, str | None]:
     """f_a = web / integral_{ignition}^{burnout} r_b(p) dt [-], and a note when not applied."""
     sel = (t >= window.ignition) & (t <= window.burnout)

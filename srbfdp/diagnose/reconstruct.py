@@ -252,7 +252,7 @@ def robust_sigma(x: np.ndarray) -> float:
 def reconstruct(
     t, p, motor: Motor, window: BurnWindow, *, method: str = "dynamic", kappa: float | None = None,
     burn_rate_scale: float = 1.0, flow_scale: float = 1.0, flow_scale_sigma: float | None = None,
-    throat: np.ndarray | None = None, web_ref: float | None = None,
+    throat: np.ndarray | None = None, web_ref: float | None = None, baseline=None,
 ) -> Reconstruction:
     """Run Algorithm C on a measured trace; see the module docstring for the steps and the band.
 
@@ -276,6 +276,10 @@ def reconstruct(
     web_ref : float, optional
         Web at the middle of the calibration window [m]; the design's shape uncertainty
         grows with the distance from it (band term (d)).
+    baseline : motor.Baseline, optional
+        A learned correction k(R) (:mod:`.baseline`): it replaces ``flow_scale`` along the web,
+        its spread replaces terms (b) and (d) inside its range; ``flow_scale_sigma`` is then the
+        relative uncertainty of this firing's web calibration, added to the spread.
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
@@ -295,6 +299,20 @@ def reconstruct(
     w_dp = derivative_window(motor, h, burn_time)
     s_et_raw = effective_throat(t, p, motor, web, s_b, vol, method=method, kappa=kappa,
                                 burn_rate_scale=burn_rate_scale, dp_window=w_dp)
+    unc = motor.uncertainty
+    if baseline is not None:
+        from .baseline import baseline_scale
+
+        flow_scale, k_sigma, _ = baseline_scale(baseline, web, motor)
+        # this firing's own web calibration sets the level it is read at
+        k_sigma = np.hypot(k_sigma, flow_scale_sigma or 0.0)
+        shape = np.zeros_like(web)
+    else:
+        if flow_scale_sigma is None:
+            flow_scale_sigma = float(np.sqrt(unc.a_ref**2 + unc.cstar**2 + unc.density**2 + unc.burn_area**2))
+        k_sigma = flow_scale_sigma
+        # (d) the design curve's shape error and its uneven burnout near the web end
+        shape = design_shape_sigma(web, motor, web_ref)
     s_et = s_et_raw / flow_scale
     s_h_raw = s_et - s_t
     w_h = hole_smoothing_window(h, burn_time)
@@ -309,13 +327,8 @@ def reconstruct(
     resid = s_h_raw - s_h
     sig_noise = robust_sigma(resid[active]) / np.sqrt(n_w) if active.any() else 0.0
     # (b) calibration of the flow scale, (c) throat
-    unc = motor.uncertainty
-    if flow_scale_sigma is None:
-        flow_scale_sigma = float(np.sqrt(unc.a_ref**2 + unc.cstar**2 + unc.density**2 + unc.burn_area**2))
-    # (d) the design curve's shape error and its uneven burnout near the web end
-    shape = design_shape_sigma(web, motor, web_ref)
-    sig = np.sqrt(sig_noise**2 + (s_et * flow_scale_sigma) ** 2 + (s_t * 2 * unc.throat_radius) ** 2
-                  + (s_et * shape) ** 2)
+    model_sigma = np.hypot(k_sigma, shape) * np.ones_like(web)
+    sig = np.sqrt(sig_noise**2 + (s_et * model_sigma) ** 2 + (s_t * 2 * unc.throat_radius) ** 2)
     # Outside the burn the mass balance says nothing about the hole: 0 before the chamber has
     # settled (no breach is read into the ignition transient), and the last burning value held
     # through the tail-off (a hole does not close; it cannot grow much in the blow-down).
@@ -326,7 +339,7 @@ def reconstruct(
         time=t, pressure=p, web=web, burn_area=s_b, free_volume=vol, nozzle_throat_area=s_t,
         effective_throat_area=s_et, hole_area=s_h,
         hole_area_lo=s_h - 2 * sig, hole_area_hi=s_h + 2 * sig, pressure_model=p_model,
-        method=method, active=active,
+        method=method, active=active, model_sigma=model_sigma, flow_scale=flow_scale,
     )
 
 

@@ -358,6 +358,7 @@ class BaselineSpec(_Strict):
     correction: list[float]
     spread: list[float]
     sources: list[str] = []
+    thrust_correction: list[float] | None = None
 
 
 class DesignSpec(_Strict):
@@ -664,11 +665,17 @@ def parse_design(mapping: dict, source: str = "") -> m.Motor:
             )
         if len(b.web) < 1 or np.any(np.diff(b.web) <= 0):
             raise DesignError("web must be non-empty and strictly increasing", source=src, field="baseline.web")
+        if b.thrust_correction is not None and len(b.thrust_correction) != len(b.web):
+            raise DesignError("thrust_correction must have the length of web", source=src,
+                              field="baseline.thrust_correction")
+        if not (np.all(np.isfinite(b.correction)) and np.all(np.asarray(b.correction) > 0)):
+            raise DesignError("correction must be finite and > 0", source=src, field="baseline.correction")
         baseline = m.Baseline(
             web=np.asarray(b.web, float),
             correction=np.asarray(b.correction, float),
             spread=np.asarray(b.spread, float),
             sources=tuple(b.sources),
+            thrust_correction=None if b.thrust_correction is None else np.asarray(b.thrust_correction, float),
         )
 
     name = spec.name or (Path(source).stem if source else "motor")
@@ -782,6 +789,8 @@ def design_to_dict(motor: m.Motor) -> dict:
             "spread": [float(x) for x in b.spread],
             "sources": list(b.sources),
         }
+        if b.thrust_correction is not None:
+            out["baseline"]["thrust_correction"] = [float(x) for x in b.thrust_correction]
     return out
 
 
