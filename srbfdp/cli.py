@@ -375,6 +375,10 @@ def _print_analysis(run) -> None:
         t.add_row("total impulse", f"{r.total_impulse_Ns:.0f} N s ({r.total_impulse_Ns / 4.4482216:.0f} lbf s)")
     cal = r.calibration
     t.add_row("calibration", f"{cal.get('source')}: burn-rate x{cal.get('burn_rate_scale', 1):.4f}, flow x{cal.get('flow_scale', 1):.4f}")
+    if "baseline" in cal:
+        b = cal["baseline"]
+        t.add_row("baseline", f"k(R) {b['correction_range'][0]:.4f}-{b['correction_range'][1]:.4f} over web "
+                              f"{b['web_m'][0] * 1e3:.1f}-{b['web_m'][1] * 1e3:.1f} mm, spread up to {b['spread_max']:.2%}")
     if run.report is not None:
         t.add_row("report", str(run.report))
     c.print(t)

@@ -190,11 +190,28 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
             raise ReportExistsError("exists already; use --force to replace it", source=str(out))
     motor = load_motor(motor_path)
     data = []
+    firings = []
     for p in paths:
         f = read(p, reader, motor.ambient_pressure)
+        firings.append(f)
         data.append((f.time, f.pressure, str(p)))
     post = calibrate_firings(data, motor)
     text = calibration_text(post)
+    # the baseline k(R) along the web, learned on the calibrated design (issue: sister baseline)
+    from .diagnose.baseline import learn_baseline
+    from .errors import InputError
+
+    calibrated = post.motor
+    baseline_note = None
+    try:
+        base = learn_baseline(firings, post.motor, sources=[f"{Path(p).name} sha256:{_sha256(p)}" for p in paths])
+        calibrated = post.motor.with_changes(baseline=base)
+        text += (f"\nbaseline k(R) over web {base.web[0] * 1e3:.2f}-{base.web[-1] * 1e3:.2f} mm: "
+                 f"{base.correction.min():.4f}-{base.correction.max():.4f}, spread up to {base.spread.max():.2%}"
+                 " (cubic smoothing spline, penalty by generalised cross-validation)")
+    except InputError as exc:
+        baseline_note = f"no baseline learned: {exc.one_line()}"
+        text += "\n" + baseline_note
     if out is not None:
         s = post.summary()
         provenance = {
@@ -221,5 +238,7 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
         }
         comments = (f"Calibrated by srbfdp calibrate from {len(paths)} nominal firing(s) of {motor.name}.\n"
                     + text)
-        save_design(post.motor, out, comments=comments, extra={"calibration": provenance})
+        if baseline_note:
+            provenance["baseline"] = baseline_note
+        save_design(calibrated, out, comments=comments, extra={"calibration": provenance})
     return CalibrateRun(posterior=post, out=out, text=text)
