@@ -12,7 +12,9 @@ divided by sqrt 2, so slow trends do not inflate it) and the allowance
 throat area) plus two sigma of the calibration uncertainty of the nominal flow, so that an
 excess within what the calibration cannot resolve never accumulates. The onset estimate is
 the start of the run that raised the alarm (the last block where g was 0), the classical CUSUM
-change-point estimate. A breach is declared when the alarm rings and the smoothed hole area
+change-point estimate, moved back to the first block after the last one whose excess was within
+two sigma (noise and calibration) of zero, where the hole first shows, and dated by the end of
+that block (the hole opened inside it). A breach is declared when the alarm rings and the smoothed hole area
 exceeds delta * s_t0.
 """
 
@@ -110,10 +112,17 @@ def detect_onset(
     zeros = np.flatnonzero(g[: ia + 1] == 0.0)
     i0 = int(zeros[-1]) + 1 if zeros.size else 0
     i0 = min(i0, ia)
+    # refine: the hole becomes visible before it passes the allowance; go back to the last block
+    # (before the run) whose excess is within two sigma of zero (noise and calibration)
+    quiet = np.flatnonzero(xb[: i0 + 1] <= 2.0 * sigma + 2.0 * cb[: i0 + 1])
+    if quiet.size:
+        i0 = min(int(quiet[-1]) + 1, i0)
     big = np.asarray(hole_area)[active] > delta * throat_area0
     detected = bool(big.any())
+    # the hole opened inside block i0: date it by the block's end, where it is surely there
+    t_onset = float(tb[i0 + 1]) if i0 + 1 < tb.size else float(tb[i0] + block_s)
     return OnsetResult(
-        detected, float(tb[i0]) if detected else None, float(tb[ia]), float(g.max()), threshold, delta,
+        detected, t_onset if detected else None, float(tb[ia]), float(g.max()), threshold, delta,
         block_s, float(sigma),
     )
 
