@@ -1,0 +1,102 @@
+"""Timing and accuracy of ``predict`` (srbfdp.prognose), issue 8.
+
+Run: ``python benchmarks/bench_predict.py [--seeds N]``. Prints
+
+* the wall time of the posterior predictive forward pass (1000 samples, cut-off 5 s to an 8 s
+  horizon, ~300 steps) and of a whole ``predict_firing`` call (analysis of the data up to the
+  cut-off, fits, forward pass), best of 3, after imports;
+* the 10 predictions of the issue (forward-closure and side-wall breaches, constant speed and
+  heat-transfer law, 0.2 % pressure noise, 2.0 s and 2.5 s of data after the onset, horizon
+  8 s): the physical model (site geometry given) side by side with the paper's polynomial,
+  with relative error, 5-95 % coverage and band width; with ``--seeds N`` the coverage over
+  N noise realisations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from srbfdp.model.ldpm import FaultSpec, simulate
+from srbfdp.pipeline import load_motor
+from srbfdp.prognose.run import predict_firing
+from srbfdp.results import Firing
+
+DESIGN = Path(__file__).resolve().parents[1] / "configs" / "subscale-demo.yaml"
+CASES = [
+    ("port_closure", 3.0, dict(delay=0.5, erosion_rate=2.0e-3)),
+    ("port_closure", 2.5, {}),
+    ("side_wall", 2.5, dict(delay=0.4, erosion_rate=1.0e-3)),
+    ("side_wall", 3.5, {}),
+    ("port_closure", 3.5, dict(delay=0.3, erosion_rate=1.2e-3, erosion_exponent=0.5)),
+]
+GEOMETRY = {"port_closure": "disk_edge", "side_wall": "circular"}
+
+
+def noisy(sim, seed, frac=0.002):
+    rng = np.random.default_rng(seed)
+    return Firing(time=sim.time, pressure=sim.pressure + frac * sim.pressure.max() * rng.standard_normal(sim.time.size),
+                  source=f"sim-{seed}")
+
+
+def best_of(fn, repeat=3):
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=1)
+    args = ap.parse_args()
+    motor = load_motor(DESIGN)
+    sims = [(s, o, kw, simulate(motor, rate=1000.0, fault=FaultSpec(motor.site(s), onset=o, initial_radius=1e-3, **kw)))
+            for s, o, kw in CASES]
+
+    # timing: the first case, cut-off 5 s, horizon 8 s, 1000 samples
+    firing = noisy(sims[0][3], 10)
+    predict_firing(firing, motor, 5.0, to=8.0, model="disk_edge", samples=1000, compare=False)  # warm-up
+    t_all, pred = best_of(lambda: predict_firing(firing, motor, 5.0, to=8.0, model="disk_edge", samples=1000,
+                                                 compare=False))
+    t_auto, _ = best_of(lambda: predict_firing(firing, motor, 5.0, to=8.0, model="auto", samples=1000))
+    print(f"predict_firing (disk_edge, 1000 samples, 5 s -> 8 s): {t_all:.3f} s; of which "
+          + ", ".join(f"{k} {v:.3f} s" for k, v in pred.timings.items()))
+    print(f"predict_firing (auto: polynomial + 2 sites x 2 laws, each forecast): {t_auto:.3f} s")
+
+    header = f"{'case':58s} {'truth':>7s} | {'physical p50 [p05, p95]':>28s} {'err':>7s} cov  w    | {'polynomial p50':>14s} {'err':>7s} cov"
+    covered, n, widths, errs, perrs = 0, 0, [], [], []
+    for seed in range(args.seeds):
+        if seed == 0 or args.seeds == 1:
+            print(header)
+        for i, (site, onset, kw, sim) in enumerate(sims):
+            f = noisy(sim, 10 + i + 100 * seed)
+            truth = float(np.interp(8.0, sim.time, sim.hole_area))
+            for dt in (2.0, 2.5):
+                ph = predict_firing(f, motor, onset + dt, to=8.0, model=GEOMETRY[site], samples=1000, seed=1, compare=False)
+                po = predict_firing(f, motor, onset + dt, to=8.0, model="polynomial", samples=1000, seed=1, compare=False)
+                q, qp = ph.forecast.at_to(), po.forecast.at_to()
+                e, ep = (q["p50"] - truth) / truth, (qp["p50"] - truth) / truth
+                c, cp = q["p05"] <= truth <= q["p95"], qp["p05"] <= truth <= qp["p95"]
+                w = (q["p95"] - q["p05"]) / q["p50"]
+                covered += c
+                n += 1
+                widths.append(w)
+                errs.append(e)
+                perrs.append(ep)
+                if args.seeds == 1:
+                    name = f"{site} {kw or 'heat law'} at {onset + dt:g} s ({ph.chosen.model.law})"
+                    print(f"{name:58s} {truth * 1e6:7.1f} | {q['p50'] * 1e6:8.1f} [{q['p05'] * 1e6:7.1f}, {q['p95'] * 1e6:7.1f}] "
+                          f"{e:+7.3f} {'yes' if c else 'no ':3s} {w:.3f} | {qp['p50'] * 1e6:14.1f} {ep:+7.3f} {'yes' if cp else 'no'}")
+    print(f"physical: max |err| {np.max(np.abs(errs)):.3f}, median |err| {np.median(np.abs(errs)):.3f}, "
+          f"covered {covered}/{n}, median band width {np.median(widths):.3f}")
+    print(f"polynomial: max |err| {np.max(np.abs(perrs)):.3f}, median |err| {np.median(np.abs(perrs)):.3f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,611 @@
+"""Posterior of the growth-model parameters from the pressure increments (MODEL.md 'Prognostics',
+Eq. 20 with Eq. 12-16; paper Sec. 7).
+
+Data: the measured pressure over the fit window ``[start, at]``, block-averaged
+(:func:`srbfdp.inference.bayes.decimate_for_inference`) to a step H close to the chamber's
+pressure relaxation time tau_p = tau0/(1 - n). Why that step: without process noise the
+increments' scatter is sensor noise, whose differences are anti-correlated; treating them as
+independent (as Eq. 12 does) overstates the noise of slow parameters by about 2/(lambda H)
+(lambda = 1/tau_p), so a step near tau_p keeps the posterior honest while the quasi-steady
+trajectory (which changes over seconds) is still resolved. The noise intensity D is profiled
+(its maximum-likelihood value, Eq. 13, for every parameter value).
+
+One correction to Eq. 20 (ours; MODEL.md takes T = T0): when the pressure falls the gas
+expands and cools, T/T0 = 1 + eps with, quasi-steadily,
+
+.. math:: \epsilon = \frac{\gamma - 1}{\gamma}\, \frac{d\ln p/dt}{\kappa_T}, \qquad
+          \kappa_T = \frac{\rho_p R_g T_0 S_b r_b}{p V}
+
+(linearising the energy and mass balances of Eq. 9 about T = T0; kappa_T ~ 1/tau0). The
+discharge term of Eq. 20 carries sqrt(T/T0): f = -G p (s_t + s_h) sqrt(1 + eps) + B. With p
+falling at 10 %/s eps ~ -3e-4, so s_h read through the plain Eq. 20 is low by ~1.5e-4 s_et;
+small, but it pulls the weakly identified pressure exponent M (checked against the simulator,
+whose T/T0 - 1 the formula matches to ~2 %). d ln p/dt comes from a Savitzky-Golay
+derivative of the decimated pressure over 0.2 s. ``temperature_correction=False`` gives the
+plain Eq. 20 likelihood of :func:`srbfdp.inference.pressure_sde.increment_log_likelihood`.
+
+- **polynomial** (Eq. 22-23): exact Bayesian linear regression on the increments through
+  :func:`srbfdp.inference.bayes.infer` (drift linear in a_m, Jacobian term kept).
+  Prior: a_m ~ N(0, 1) in units of s_t0 (a hole as large as the throat over the data span).
+- **physical** (:class:`.growth.PhysicalGrowth`): nonlinear in (t_b, t_d, R0, v, M). Laplace
+  approximation: the maximum of the log posterior (multi-start from a coarse grid, then
+  L-BFGS-B with vectorised finite-difference gradients), a finite-difference Hessian there,
+  the Gaussian N(theta*, H^-1). Checked against a brute-force grid in the tests. The
+  likelihood is that of :func:`srbfdp.inference.pressure_sde.increment_log_likelihood`,
+  evaluated here for many parameter sets at once (the tests check they agree).
+
+Priors of the physical models (:func:`physical_prior`), all stated in the report:
+  t_b ~ uniform on the fit window; ln t_d ~ N(ln t_d0, ln 3^2) with t_d0 the heating delay of
+  Eq. 28 (integral profile) for the design's case metal at the pressure at the onset (0.5 s
+  when the design has no case metal); ln R0 ~ N(ln R0m, 1.15^2), R0m the radius of a hole of
+  0.5 % of the throat area (one sigma a factor 10 in area); ln v ~ N(ln v0, ln 10^2) with v0
+  the erosion speed of Eq. 35 for the design's metal at p_ref and D_h(r_t0) (1 mm/s without
+  case metal); M ~ N(0.4, 0.4^2) (between a constant speed, 0, and the convective 0.8).
+
+Model choice (``auto``): the largest log evidence (Laplace; exact for the polynomial at the
+profiled D). BIC = -2 ln L + d ln K is recorded beside it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import optimize
+
+from ..inference.bayes import LinearDriftModel, decimate_for_inference, infer
+from ..inference.pressure_sde import PressureTerms
+from ..motor import Motor
+from .growth import PhysicalGrowth, PolynomialGrowth
+
+__all__ = [
+    "FitData",
+    "prepare",
+    "batch_log_likelihood",
+    "PhysicalPrior",
+    "physical_prior",
+    "GrowthPosterior",
+    "fit_polynomial",
+    "fit_physical",
+    "log_posterior",
+    "grid_posterior",
+    "choose",
+    "decimation_factor",
+]
+
+#: Prior standard deviation of the polynomial coefficients, in units of s_t0.
+POLY_PRIOR_SD = 1.0
+
+
+@dataclass(frozen=True)
+class FitData:
+    """Increments of the (decimated) pressure over the fit window and Eq. 20's known terms there."""
+
+    t: np.ndarray  # decimated times [s]
+    p: np.ndarray  # decimated pressure [Pa]
+    tm: np.ndarray  # midpoints [s]
+    pm: np.ndarray  # [Pa]
+    pdot: np.ndarray  # [Pa/s]
+    gain: np.ndarray  # G at the midpoints [1/(m2 s)]
+    throat: np.ndarray  # s_t (model, calibrated) at the midpoints [m2]
+    source: np.ndarray  # B(p_mid) [Pa/s]
+    source_dp: np.ndarray  # dB/dp [1/s]
+    cool: np.ndarray  # sqrt(T/T0) at the midpoints (1 without the temperature correction) [-]
+    h: float  # step [s]
+    factor: int  # block length of the decimation [-]
+    terms: PressureTerms
+    start: float
+    end: float
+
+    @property
+    def K(self) -> int:
+        return int(self.pm.size)
+
+
+def decimation_factor(motor: Motor, h: float) -> int:
+    """Block length n with n h close to the pressure relaxation time tau0/(1 - n_b) (module doc)."""
+    pr = motor.propellant
+    tau0 = motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * math.sqrt(pr.rgt0))
+    n_b = float(pr.burn_rate.tabs[0].n)
+    return max(1, int(round(tau0 / (1.0 - n_b) / h)))
+
+
+#: Window of the Savitzky-Golay derivative for the temperature correction. [s]
+COOLING_WINDOW_S = 0.2
+
+
+def cooling_factor(terms: PressureTerms, t, p, tm, pm) -> np.ndarray:
+    """sqrt(T/T0) = sqrt(1 + eps) at the midpoints (module docstring). [-]"""
+    from ..diagnose.reconstruct import savgol_smooth
+
+    h = float(np.median(np.diff(t)))
+    win = max(COOLING_WINDOW_S, 5 * h)
+    if t.size < 7:
+        return np.ones_like(tm)
+    dp = np.interp(tm, t, savgol_smooth(t, p, min(win, h * (t.size - 1)), deriv=1))
+    pm = np.maximum(pm, 1.0)
+    rb = terms.motor.propellant.burn_rate.rate(pm) * terms.burn_rate_scale
+    kT = terms.density * terms.rgt0 * terms.at("burn_area", tm) * rb / (pm * terms.at("free_volume", tm))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eps = np.where(kT > 0, (terms.gamma - 1.0) / terms.gamma * (dp / pm) / kT, 0.0)
+    return np.sqrt(1.0 + np.clip(eps, -0.1, 0.1))
+
+
+def prepare(t, p, terms: PressureTerms, start: float, end: float, factor: int, *,
+            temperature_correction: bool = True) -> FitData:
+    """Cut ``[start, end]``, block-average by ``factor`` and evaluate Eq. 20's known terms."""
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    sel = (t >= start) & (t <= end)
+    td, pd = decimate_for_inference(t[sel], p[sel], factor) if factor > 1 else (t[sel], p[sel])
+    tm = 0.5 * (td[1:] + td[:-1])
+    pm = 0.5 * (pd[1:] + pd[:-1])
+    h = float(np.median(np.diff(td)))
+    cool = cooling_factor(terms, td, pd, tm, pm) if temperature_correction else np.ones_like(tm)
+    return FitData(
+        t=td, p=pd, tm=tm, pm=pm, pdot=np.diff(pd) / np.diff(td), gain=terms.at("gain", tm) * cool,
+        throat=terms.at("throat_area", tm), source=terms.source(pm, tm), source_dp=terms.source_dp(pm, tm),
+        cool=cool, h=h, factor=int(factor), terms=terms, start=float(td[0]), end=float(td[-1]),
+    )
+
+
+def batch_log_likelihood(data: FitData, hole_area) -> tuple[np.ndarray, np.ndarray]:
+    """Log-likelihood of the increments for many hole-area histories at once (midpoint rule).
+
+    Same as :func:`srbfdp.inference.pressure_sde.increment_log_likelihood` with D profiled:
+    ``ln L = -K/2 ln(2 pi h D) - h/2 sum v_k - K/2``, D = h mean (pdot - f)^2 (Eq. 13),
+    f = -G p (s_t + s_h) + B, v = df/dp.
+
+    Parameters
+    ----------
+    hole_area : array_like (K,) or (N, K)
+        s_h at the midpoints. [m2]
+
+    Returns
+    -------
+    ll, D : ndarray (N,) or scalars
+        [-], [Pa^2/s]
+    """
+    sh = np.asarray(hole_area, dtype=float)
+    one = sh.ndim == 1
+    sh = np.atleast_2d(sh)
+    s_et = data.throat[None, :] + sh
+    r = data.pdot[None, :] - (data.source[None, :] - data.gain[None, :] * data.pm[None, :] * s_et)
+    v = data.source_dp[None, :] - data.gain[None, :] * s_et
+    K = data.K
+    D = data.h * np.mean(r * r, axis=1)
+    ll = -0.5 * K * np.log(2.0 * np.pi * data.h * D) - 0.5 * data.h * np.sum(v, axis=1) - 0.5 * K
+    return (ll[0], D[0]) if one else (ll, D)
+
+
+# --------------------------------------------------------------------------------------------
+# posterior objects
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GrowthPosterior:
+    """Gaussian posterior of a growth model's parameters and its scores.
+
+    ``kind`` is ``polynomial`` or ``physical``; ``mean``/``cov`` are in the model's parameter
+    space (a_m, or theta of :class:`.growth.PhysicalGrowth`).
+    """
+
+    model: Any
+    kind: str
+    names: tuple[str, ...]
+    mean: np.ndarray
+    cov: np.ndarray
+    D: float
+    log_likelihood: float
+    log_prior: float
+    log_evidence: float
+    bic: float
+    K: int
+    prior: dict = field(default_factory=dict)
+    converged: bool = True
+    notes: tuple[str, ...] = ()
+    map: np.ndarray | None = None  # maximum of the posterior (physical models)
+    laplace_cov: np.ndarray | None = None  # -H^-1 at the maximum
+    particles: np.ndarray | None = None  # importance-sampling particles (physical models)
+    weights: np.ndarray | None = None  # their normalised weights
+    method: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return "polynomial" if self.kind == "polynomial" else self.model.label
+
+    @property
+    def std(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.cov))
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """n draws (n, P): resampled importance particles when there are any, else N(mean, cov)."""
+        if self.particles is not None:
+            idx = rng.choice(self.weights.size, size=n, replace=True, p=self.weights)
+            return self.particles[idx]
+        L = _chol_psd(self.cov)
+        return self.mean[None, :] + rng.standard_normal((n, self.mean.size)) @ L.T
+
+    def parameters(self) -> dict[str, Any]:
+        """Posterior mean and sd by name, with derived physical quantities (SI) for reports."""
+        out: dict[str, Any] = {n: {"mean": float(m), "sd": float(s)} for n, m, s in zip(self.names, self.mean, self.std)}
+        if self.kind == "physical":
+            m = self.mean
+            out["derived"] = {
+                "breach_time_s": float(m[0]), "heating_delay_s": float(np.exp(m[1])),
+                "erosion_start_s": float(m[0] + np.exp(m[1])), "initial_radius_m": float(np.exp(m[2])),
+                "erosion_speed_m_per_s": float(np.exp(m[3])),
+                "pressure_exponent": float(m[4]) if len(m) > 4 else self.model.fixed_M,
+                "size_exponent": self.model.k, "site": self.model.site.name, "law": self.model.law,
+            }
+        return out
+
+    def scores(self) -> dict[str, float]:
+        return {"log_evidence": self.log_evidence, "bic": self.bic, "log_likelihood": self.log_likelihood,
+                "n_params": int(self.mean.size), "K": self.K}
+
+
+def _chol_psd(cov):
+    c = 0.5 * (np.asarray(cov) + np.asarray(cov).T)
+    w, V = np.linalg.eigh(c)
+    w = np.maximum(w, 1e-300)
+    return V * np.sqrt(w)
+
+
+# --------------------------------------------------------------------------------------------
+# polynomial: exact Bayesian linear regression (Eq. 13-16)
+# --------------------------------------------------------------------------------------------
+def polynomial_drift_model(terms: PressureTerms, model: PolynomialGrowth, data: FitData | None = None) -> LinearDriftModel:
+    """Eq. 20 + Eq. 22-23 as a linear-drift model: U_m = -G p s_t0 tau^m (0 before t0),
+    v_m = -G s_t0 tau^m, known drift B - G p s_t; G carries sqrt(T/T0) of ``data``."""
+    a0 = model.throat_area0
+
+    def gain(t):
+        g = terms.at("gain", t)
+        return g if data is None else g * np.interp(t, data.tm, data.cool)
+
+    def basis(x, t):
+        return (-(gain(t) * x[:, 0] * a0)[:, None] * model.basis(t))[:, None, :]
+
+    def divergence(x, t):
+        return -(gain(t) * a0)[:, None] * model.basis(t)
+
+    def known(x, t):
+        return (terms.source(x[:, 0], t) - gain(t) * x[:, 0] * terms.at("throat_area", t))[:, None]
+
+    return LinearDriftModel(basis, divergence, len(model.orders), 1, tuple(f"a{m}" for m in model.orders), known,
+                            model.describe())
+
+
+def fit_polynomial(data: FitData, model: PolynomialGrowth, prior_sd: float = POLY_PRIOR_SD) -> GrowthPosterior:
+    """Exact Bayesian linear regression of Eq. 20 + Eq. 22-23 on the increments."""
+    M = len(model.orders)
+    lin = polynomial_drift_model(data.terms, model, data)
+    post = infer(data.p, data.t, lin, prior_mean=np.zeros(M), prior_cov=np.full(M, prior_sd**2))
+    mean, cov = post.mean, post.cov
+    ll, D = batch_log_likelihood(data, model.hole_area(data.tm, mean))
+    lp = float(-0.5 * np.sum(mean**2) / prior_sd**2 - M * math.log(prior_sd) - 0.5 * M * math.log(2 * math.pi))
+    _, logdet = np.linalg.slogdet(cov)
+    log_ev = float(ll + lp + 0.5 * M * math.log(2 * math.pi) + 0.5 * logdet)
+    return GrowthPosterior(
+        model=model, kind="polynomial", names=lin.coef_names(), mean=mean, cov=cov, D=float(D),
+        log_likelihood=float(ll), log_prior=lp, log_evidence=log_ev, bic=float(-2 * ll + M * math.log(data.K)),
+        K=data.K, prior={"a_m": f"N(0, {prior_sd:g}^2) in units of s_t0", "basis": model.describe()},
+        converged=bool(post.converged),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# physical models: Laplace approximation
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PhysicalPrior:
+    """Independent priors of theta (module docstring): uniform t_b, Gaussian on the rest."""
+
+    t_b_range: tuple[float, float]
+    mean: np.ndarray  # of (ln_td, ln_R0, ln_v[, M])
+    sd: np.ndarray
+
+    def log_density(self, theta) -> np.ndarray:
+        th = np.atleast_2d(theta)
+        lo, hi = self.t_b_range
+        z = (th[:, 1:] - self.mean[None, :]) / self.sd[None, :]
+        lp = -0.5 * np.sum(z * z, axis=1) - np.sum(np.log(self.sd)) - 0.5 * z.shape[1] * math.log(2 * math.pi)
+        lp = lp - math.log(hi - lo)
+        # outside the window: a steep quadratic wall (keeps the optimiser's objective smooth)
+        out = np.maximum(lo - th[:, 0], 0.0) + np.maximum(th[:, 0] - hi, 0.0)
+        return lp - 0.5 * (out / 1e-3) ** 2
+
+    def describe(self, names) -> dict[str, str]:
+        d = {"t_b": f"uniform on [{self.t_b_range[0]:.3f}, {self.t_b_range[1]:.3f}] s"}
+        for n, m, s in zip(names[1:], self.mean, self.sd):
+            d[n] = f"N({m:.4g}, {s:.3g}^2)"
+        return d
+
+    def sample(self, n, rng) -> np.ndarray:
+        lo, hi = self.t_b_range
+        return np.column_stack([rng.uniform(lo, hi, n), self.mean[None, :] + self.sd[None, :] * rng.standard_normal((n, self.mean.size))])
+
+
+def physical_prior(motor: Motor, model: PhysicalGrowth, window: tuple[float, float],
+                   onset_pressure: float) -> PhysicalPrior:
+    """The stated priors (module docstring) for a physical model on a fit window."""
+    from ..physics import heat, hole as hole_geom
+
+    s_t0 = motor.nozzle.throat_area
+    r0m = math.sqrt(0.005 * s_t0 / math.pi)
+    metal = motor.case.metal
+    pr = motor.propellant
+    td0, v0 = 0.5, 1.0e-3
+    if metal is not None and pr.flame_temperature:
+        def flux(p, t_wall, r):
+            dh = float(hole_geom.hydraulic_diameter(model.site, r))
+            return float(heat.convective_flux(p, t_wall, dh, pr.gamma, pr.rgt0, pr.flame_temperature)
+                         + heat.radiative_flux(p, pr.flame_temperature, t_wall, pr.aluminum_fraction))
+
+        q_d = flux(onset_pressure, 0.5 * (metal.initial_temperature + metal.melting_point), r0m)
+        td0 = float(heat.heating_delay(q_d, metal))
+        v0 = float(heat.erosion_speed(flux(model.p_ref, metal.melting_point, model.r_ref), metal))
+        if not (np.isfinite(td0) and td0 > 0):
+            td0 = 0.5
+        if not (np.isfinite(v0) and v0 > 0):
+            v0 = 1.0e-3
+    mean = [math.log(td0), math.log(r0m), math.log(v0)]
+    sd = [math.log(3.0), 1.15, math.log(10.0)]
+    if model.fixed_M is None:
+        mean.append(0.4)
+        sd.append(0.4)
+    return PhysicalPrior(t_b_range=(float(window[0]), float(window[1])), mean=np.array(mean), sd=np.array(sd))
+
+
+def _open_fraction(model: PhysicalGrowth, data: FitData, theta):
+    """Smooth opening at t_b over one step (keeps the likelihood continuous in t_b)."""
+    t_b = np.atleast_2d(theta)[:, 0][:, None]
+    return np.clip((data.tm[None, :] - t_b) / data.h + 0.5, 0.0, 1.0)
+
+
+def hole_area_on_data(model: PhysicalGrowth, data: FitData, theta) -> np.ndarray:
+    """s_h at the midpoints for parameter sets theta (N, P) -> (N, K) [m2]."""
+    th = np.atleast_2d(theta)
+    th_open = th.copy()
+    th_open[:, 0] = data.tm[0] - 1.0  # radius as if open; the opening ramp is applied below
+    t_b = th[:, 0]
+    # keep the erosion start at t_b + t_d: shift the delay to compensate the moved t_b
+    td = np.exp(th[:, 1])
+    th_open[:, 1] = np.log(np.maximum(t_b + td - th_open[:, 0], 1e-9))
+    R = model.radius(data.tm, data.pm, th_open)
+    from ..physics import hole as hole_geom
+
+    return hole_geom.hole_area(model.site, R) * _open_fraction(model, data, th)
+
+
+def log_posterior(model: PhysicalGrowth, data: FitData, prior: PhysicalPrior, theta) -> np.ndarray:
+    """ln L + ln prior for parameter sets theta (N, P) -> (N,)."""
+    th = np.atleast_2d(theta)
+    ll, _ = batch_log_likelihood(data, hole_area_on_data(model, data, th))
+    return ll + prior.log_density(th)
+
+
+def _fd_steps(n):
+    return np.array([0.01] + [0.01] * (n - 1))
+
+
+def _hessian(f, x, eps):
+    """Central-difference Hessian of f (vectorised over points) at x with steps eps."""
+    n = x.size
+    pts = [x]
+    idx = {}
+    for i in range(n):
+        for s in (1, -1):
+            idx[(i, s)] = len(pts)
+            pts.append(x + s * eps[i] * np.eye(n)[i])
+    for i in range(n):
+        for j in range(i + 1, n):
+            for si in (1, -1):
+                for sj in (1, -1):
+                    idx[(i, j, si, sj)] = len(pts)
+                    pts.append(x + si * eps[i] * np.eye(n)[i] + sj * eps[j] * np.eye(n)[j])
+    v = f(np.array(pts))
+    H = np.empty((n, n))
+    for i in range(n):
+        H[i, i] = (v[idx[(i, 1)]] - 2 * v[0] + v[idx[(i, -1)]]) / eps[i] ** 2
+        for j in range(i + 1, n):
+            H[i, j] = H[j, i] = (v[idx[(i, j, 1, 1)]] - v[idx[(i, j, 1, -1)]] - v[idx[(i, j, -1, 1)]]
+                                 + v[idx[(i, j, -1, -1)]]) / (4 * eps[i] * eps[j])
+    return H
+
+
+def _precision_from_hessian(H, prior: PhysicalPrior):
+    """-H made positive definite: eigenvalues floored at the prior's weakest precision."""
+    A = -0.5 * (H + H.T)
+    w, V = np.linalg.eigh(A)
+    floor = 1.0 / float(np.max(np.concatenate(([(prior.t_b_range[1] - prior.t_b_range[0]) ** 2 / 12.0], prior.sd**2))))
+    ok = bool(np.all(w > 0))
+    w = np.maximum(w, floor)
+    return (V * w) @ V.T, ok
+
+
+def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, n_starts: int = 3,
+                 importance: int = 4000, seed: int = 0) -> GrowthPosterior:
+    """Laplace approximation of the posterior of a physical growth model (module docstring)."""
+    P = len(model.param_names)
+    lo, hi = prior.t_b_range
+
+    def f(th):
+        return log_posterior(model, data, prior, th)
+
+    # starts: (1) a coarse grid over the erosion start t_e and the speed, t_b = t_e - the prior
+    # delay; (2) for the best few, a grid over the breach time t_b (<= t_e) and R0
+    te = np.linspace(lo, hi, 30)
+    lv = prior.mean[2] + np.linspace(-2.5, 2.5, 21) * prior.sd[2]
+    TE, LV = np.meshgrid(te, lv, indexing="ij")
+    base = np.concatenate(([0.0], prior.mean))
+    grid = np.tile(base, (TE.size, 1))
+    td0 = math.exp(prior.mean[0])
+    grid[:, 0] = np.clip(TE.ravel() - td0, lo, hi)
+    grid[:, 1] = np.log(np.maximum(TE.ravel() - grid[:, 0], 1e-3))
+    grid[:, 3] = LV.ravel()
+    vals = f(grid)
+    order = np.argsort(vals)[::-1]
+    picked = [grid[order[0]]]
+    for k in order[1:]:
+        if len(picked) >= n_starts:
+            break
+        if all(abs((grid[k, 0] + math.exp(grid[k, 1])) - (q[0] + math.exp(q[1]))) > 0.1 * (hi - lo) for q in picked):
+            picked.append(grid[k])
+    starts = []
+    for q in picked:
+        t_e = q[0] + math.exp(q[1])
+        tb = np.linspace(lo, t_e - 1e-3, 25)
+        lr = prior.mean[1] + np.array([-2.0, -1.0, 0.0, 1.0]) * prior.sd[1]
+        TB, LR = np.meshgrid(tb, lr, indexing="ij")
+        g2 = np.tile(q, (TB.size, 1))
+        g2[:, 0] = TB.ravel()
+        g2[:, 1] = np.log(np.maximum(t_e - TB.ravel(), 1e-3))
+        g2[:, 2] = LR.ravel()
+        starts.append(g2[int(np.argmax(f(g2)))])
+    # optimise in scaled coordinates z = (theta - start)/scale (scale: the prior widths, 50 ms
+    # for t_b), central-difference gradients evaluated as one vectorised batch
+    scale = np.concatenate(([0.05], np.minimum(prior.sd, 1.0)))
+    dz = 1e-5
+
+    def obj(z, x0):
+        x = x0 + z * scale
+        E = np.eye(P) * dz
+        pts = x0 + np.vstack([z, z + E, z - E]) * scale
+        v = -f(pts)
+        g = (v[1:P + 1] - v[P + 1:]) / (2 * dz)
+        return float(v[0]), g
+
+    best_x, best_f, success = None, np.inf, False
+    for s in starts:
+        x0 = np.asarray(s, dtype=float)
+        for _ in range(3):  # restarts refresh L-BFGS's curvature memory on this sharp surface
+            res = optimize.minimize(obj, np.zeros(P), args=(x0,), jac=True, method="L-BFGS-B",
+                                    options={"maxiter": 500, "ftol": 1e-13, "gtol": 1e-7})
+            x_new = x0 + res.x * scale
+            improved = res.fun < best_f - 1e-6
+            if res.fun < best_f:
+                best_x, best_f, success = x_new, res.fun, bool(res.success)
+            if not improved:
+                break
+            x0 = x_new
+    x = best_x
+    eps = _fd_steps(P)
+    H = _hessian(f, x, eps)
+    A, ok = _precision_from_hessian(H, prior)
+    # two more passes in whitened coordinates x = x* + L z (L L^T the current covariance), steps
+    # of 0.3 in z: the posterior's ridges (v against M, t_b against t_d) are then resolved
+    for _ in range(2):
+        w, V = np.linalg.eigh(np.linalg.inv(A))
+        L = V * np.sqrt(np.maximum(w, 1e-300))
+        Hz = _hessian(lambda z: f(x + z @ L.T), np.zeros(P), np.full(P, 0.3))
+        Linv = np.linalg.inv(L)
+        A, ok = _precision_from_hessian(Linv.T @ Hz @ Linv, prior)
+    cov = np.linalg.inv(A)
+    cov = 0.5 * (cov + cov.T)
+    laplace_cov = cov
+    lp_max = float(f(x[None, :])[0])
+    ll, D = batch_log_likelihood(data, hole_area_on_data(model, data, x[None, :])[0])
+    _, logdet = np.linalg.slogdet(A)
+    log_ev_laplace = lp_max + 0.5 * P * math.log(2 * math.pi) - 0.5 * logdet
+    notes = [] if ok else ["the Hessian at the maximum was not negative definite; flat directions were given the prior's width"]
+    info = {"method": "laplace", "log_evidence_laplace": float(log_ev_laplace)}
+    mean, particles, weights, log_ev = x, None, None, log_ev_laplace
+    if importance:
+        rng = np.random.default_rng(seed)
+        res = importance_correct(f, x, cov, rng, n=importance)
+        if res is not None:
+            mean, cov, particles, weights, log_ev, ess = res
+            info.update({"method": "laplace + adaptive importance sampling", "ess": ess,
+                         "log_evidence_importance": float(log_ev)})
+            if ess < 100:
+                notes.append(f"importance sampling kept only {ess:.0f} effective samples; the posterior is rough")
+    return GrowthPosterior(
+        model=model, kind="physical", names=model.param_names, mean=mean, cov=cov, D=float(D),
+        log_likelihood=float(ll), log_prior=float(lp_max - ll), log_evidence=float(log_ev),
+        bic=float(-2 * ll + P * math.log(data.K)), K=data.K, prior=prior.describe(model.param_names),
+        converged=success and ok, notes=tuple(notes), map=x, laplace_cov=laplace_cov, particles=particles,
+        weights=weights, method=info,
+    )
+
+
+def _mvt_draw(mean, cov, n, nu, rng):
+    L = _chol_psd(cov)
+    z = rng.standard_normal((n, mean.size)) @ L.T
+    g = rng.chisquare(nu, n) / nu
+    return mean + z / np.sqrt(g)[:, None]
+
+
+def _mvt_logpdf(x, mean, cov, nu):
+    P = mean.size
+    w, V = np.linalg.eigh(0.5 * (cov + cov.T))
+    w = np.maximum(w, 1e-300)
+    d = (x - mean) @ V / np.sqrt(w)
+    q = np.sum(d * d, axis=1)
+    from scipy.special import gammaln
+
+    return (gammaln(0.5 * (nu + P)) - gammaln(0.5 * nu) - 0.5 * P * math.log(nu * math.pi)
+            - 0.5 * np.sum(np.log(w)) - 0.5 * (nu + P) * np.log1p(q / nu))
+
+
+def importance_correct(f, x, cov, rng, n=4000, rounds=3, nu=5.0, inflate=2.0):
+    """Adaptive importance sampling from a Student-t around the Laplace approximation.
+
+    The Laplace curvature is local; on the rough likelihood surface of the delay and breach
+    time (block noise moves the kink of R_h(t) from step to step) it is too narrow. Round 1
+    draws from t_nu(x, inflate^2 cov); each next round from t_nu(weighted mean, weighted cov
+    x 1.5). Returns (mean, cov, particles, normalised weights, log evidence, ESS) of the last
+    round, or None when every weight is zero. The evidence is the mean importance weight.
+    """
+    m, C = np.asarray(x, dtype=float), np.asarray(cov, dtype=float) * inflate**2
+    out = None
+    for _ in range(rounds):
+        th = _mvt_draw(m, C, n, nu, rng)
+        lt = np.concatenate([f(th[i:i + 2000]) for i in range(0, n, 2000)])
+        lq = _mvt_logpdf(th, m, C, nu)
+        lw = lt - lq
+        if not np.any(np.isfinite(lw)):
+            return out
+        lw = np.where(np.isfinite(lw), lw, -np.inf)
+        top = float(np.max(lw))
+        w = np.exp(lw - top)
+        log_ev = top + math.log(float(np.mean(w)))
+        w = w / w.sum()
+        ess = float(1.0 / np.sum(w * w))
+        mean = w @ th
+        dev = th - mean
+        cov_w = (dev * w[:, None]).T @ dev
+        out = (mean, 0.5 * (cov_w + cov_w.T), th, w, log_ev, ess)
+        m, C = mean, out[1] * 1.5
+    return out
+
+
+def grid_posterior(model: PhysicalGrowth, data: FitData, prior: PhysicalPrior, theta0, axes: dict[int, np.ndarray]):
+    """Brute-force posterior on a grid over some parameters, the others held at ``theta0``.
+
+    Returns (grid points (G, P), normalised weights (G,)) for checking the Laplace approximation.
+    """
+    idx = sorted(axes)
+    mesh = np.meshgrid(*[axes[i] for i in idx], indexing="ij")
+    pts = np.tile(np.asarray(theta0, dtype=float), (mesh[0].size, 1))
+    for i, m in zip(idx, mesh):
+        pts[:, i] = m.ravel()
+    lp = log_posterior(model, data, prior, pts)
+    w = np.exp(lp - lp.max())
+    return pts, w / w.sum()
+
+
+def choose(fits: list[GrowthPosterior]) -> tuple[GrowthPosterior, dict[str, dict[str, float]]]:
+    """The fit with the largest log evidence, and every candidate's scores (with posterior
+    model probabilities under equal prior odds)."""
+    ev = np.array([f.log_evidence for f in fits])
+    prob = np.exp(ev - ev.max())
+    prob /= prob.sum()
+    scores = {}
+    for f, pr in zip(fits, prob):
+        s = f.scores()
+        s["probability"] = float(pr)
+        scores[f.label] = s
+    return fits[int(np.argmax(ev))], scores
