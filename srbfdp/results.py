@@ -54,6 +54,8 @@ class Reconstruction:
     pressure_model: np.ndarray  # nominal (no hole) pressure the model predicts [Pa]
     method: str  # "dynamic" or "quasi-steady"
     active: np.ndarray  # bool mask: between ignition and burnout, where s_h is meaningful
+    model_sigma: np.ndarray | None = None  # relative one-sigma of s_et from calibration and design shape
+    flow_scale: np.ndarray | float = 1.0  # the nominal s_et/s_t divided out (scalar or along the web)
 
 
 @dataclass(frozen=True)
