@@ -383,8 +383,10 @@ def hole_area_on_data(model: PhysicalGrowth, data: FitData, theta) -> np.ndarray
 def log_posterior(model: PhysicalGrowth, data: FitData, prior: PhysicalPrior, theta) -> np.ndarray:
     """ln L + ln prior for parameter sets theta (N, P) -> (N,)."""
     th = np.atleast_2d(theta)
-    ll, _ = batch_log_likelihood(data, hole_area_on_data(model, data, th))
-    return ll + prior.log_density(th)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        ll, _ = batch_log_likelihood(data, hole_area_on_data(model, data, th))
+    out = ll + prior.log_density(th)
+    return np.where(np.isfinite(out), out, -np.inf)
 
 
 def _fd_steps(n):
@@ -427,7 +429,7 @@ def _precision_from_hessian(H, prior: PhysicalPrior):
 
 
 def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, n_starts: int = 3,
-                 importance: int = 4000, seed: int = 0) -> GrowthPosterior:
+                 importance: int = 4000, seed: int = 0, extra_starts=(), use_grid: bool = True) -> GrowthPosterior:
     """Laplace approximation of the posterior of a physical growth model (module docstring)."""
     P = len(model.param_names)
     lo, hi = prior.t_b_range
@@ -437,8 +439,8 @@ def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, 
 
     # starts: (1) a coarse grid over the erosion start t_e and the speed, t_b = t_e - the prior
     # delay; (2) for the best few, a grid over the breach time t_b (<= t_e) and R0
-    te = np.linspace(lo, hi, 30)
-    lv = prior.mean[2] + np.linspace(-2.5, 2.5, 21) * prior.sd[2]
+    te = np.linspace(lo, hi, 30 if use_grid else 2)
+    lv = prior.mean[2] + np.linspace(-2.5, 2.5, 21 if use_grid else 2) * prior.sd[2]
     TE, LV = np.meshgrid(te, lv, indexing="ij")
     base = np.concatenate(([0.0], prior.mean))
     grid = np.tile(base, (TE.size, 1))
@@ -455,7 +457,7 @@ def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, 
         if all(abs((grid[k, 0] + math.exp(grid[k, 1])) - (q[0] + math.exp(q[1]))) > 0.1 * (hi - lo) for q in picked):
             picked.append(grid[k])
     starts = []
-    for q in picked:
+    for q in (picked if use_grid else []):
         t_e = q[0] + math.exp(q[1])
         tb = np.linspace(lo, t_e - 1e-3, 25)
         lr = prior.mean[1] + np.array([-2.0, -1.0, 0.0, 1.0]) * prior.sd[1]
@@ -465,6 +467,9 @@ def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, 
         g2[:, 1] = np.log(np.maximum(t_e - TB.ravel(), 1e-3))
         g2[:, 2] = LR.ravel()
         starts.append(g2[int(np.argmax(f(g2)))])
+    for e in extra_starts:  # e.g. the maximum of a sister model on the same site (first 4 parameters shared)
+        e = np.asarray(e, dtype=float)[:4]
+        starts.append(np.concatenate((e, prior.mean[3:])) if P > 4 else e[:P])
     # optimise in scaled coordinates z = (theta - start)/scale (scale: the prior widths, 50 ms
     # for t_b), central-difference gradients evaluated as one vectorised batch
     scale = np.concatenate(([0.05], np.minimum(prior.sd, 1.0)))

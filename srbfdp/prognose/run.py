@@ -228,9 +228,19 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
             notes.append(f"polynomial model not fitted: {exc}")
     sel = (cut.time > onset - 0.2) & (cut.time <= onset)
     p_onset = float(np.median(cut.pressure[sel])) if sel.any() else float(start.pressure)
+    phys_fits = []
     for m in phys:
         prior = po.physical_prior(motor, m, (w0, at), p_onset)
-        fits.append(po.fit_physical(data, m, prior))
+        phys_fits.append((m, prior, po.fit_physical(data, m, prior)))
+    # a second pass started from the sister models' maxima on the same site: the delay and breach
+    # time are shared, and one law's optimum is a good start for the other's
+    for i, (m, prior, fit) in enumerate(phys_fits):
+        sisters = [g.map for (mm, _, g) in phys_fits if mm.site is m.site and mm is not m and g.map is not None]
+        if sisters:
+            probe = po.fit_physical(data, m, prior, extra_starts=sisters, use_grid=False, importance=0)
+            if probe.log_likelihood + probe.log_prior > fit.log_likelihood + fit.log_prior + 1e-6:
+                phys_fits[i] = (m, prior, po.fit_physical(data, m, prior, extra_starts=sisters + [fit.map]))
+    fits.extend(f for (_, _, f) in phys_fits)
     if not fits:
         raise ConvergenceError("no growth model could be fitted")
     timings["fit_s"] = _time.perf_counter() - t1
