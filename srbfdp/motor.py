@@ -226,9 +226,9 @@ class Uncertainty:
     # one-sigma relative error grows as burn_area_shape * |R - R_cal| / web (real grains regress
     # unlike their design: erosive burning, slag, the burn-rate law's range)
     burn_area_shape: float = 0.0
-    # one-sigma spread of where the real web burns out, as a fraction of the web: real grains
-    # burn out unevenly (erosive burning, uneven webs), so near the web end the design's S_b is
-    # uncertain by Phi((R - web)/(web_spread web)) of itself
+    # one-sigma spread of the real grain's local webs, as a fraction of the web: real grains
+    # regress unevenly (erosive burning, uneven webs), so where the design's S_b(R) changes steeply
+    # (the web end, fins burning out) it is uncertain by its departure from itself blurred by that
     web_spread: float = 0.1
 
 

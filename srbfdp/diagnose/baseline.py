@@ -152,7 +152,6 @@ def baseline_scale(baseline: Baseline, web, motor: Motor):
     dk = np.gradient(baseline.correction, baseline.web)
     slope = np.where(web > hi, abs(dk[-1] / baseline.correction[-1]), abs(dk[0] / baseline.correction[0]))
     beyond = np.hypot(motor.uncertainty.burn_area_shape / motor.grain.web_thickness, slope) * np.abs(web - edge)
-    end = rc.design_shape_sigma(web, motor.with_changes(uncertainty=type(motor.uncertainty)(
-        web_spread=motor.uncertainty.web_spread)), None)
+    end = rc.burnout_spread_sigma(web, motor)
     extra = np.where(outside, np.hypot(beyond, np.where(web > hi, end, 0.0)), 0.0)
     return k, np.hypot(sig, extra), outside

@@ -18,9 +18,9 @@ course (a robust MAD over a moving window) reduced by the smoothing window's sqr
 calibration window over its effective sample count, or the design's ``uncertainty`` when the
 flow scale was not calibrated); (c) the throat uncertainty (design ``uncertainty.throat_radius``,
 doubled for the area); (d) the design curve's shape error, ``uncertainty.burn_area_shape``
-times the web distance from the calibration window over the web thickness, and its uneven
-burnout near the web end, ``Phi((R - web)/(uncertainty.web_spread web))``, both times s_et
-(:func:`design_shape_sigma`).
+times the web distance from the calibration window over the web thickness, and the error of
+uneven regression (the design curve against itself blurred by ``uncertainty.web_spread``,
+:func:`burnout_spread_sigma`), both times s_et (:func:`design_shape_sigma`).
 """
 
 from __future__ import annotations
@@ -224,20 +224,42 @@ def design_shape_sigma(web, motor: Motor, web_ref: float | None = None):
     """Relative one-sigma error of the design's S_b(R) a c* product along the web [-].
 
     Two parts in quadrature: ``burn_area_shape * |R - R_ref| / web`` (the shape error grows with
-    the distance from where the flow was calibrated) and ``Phi((R - web) / (web_spread web))``
-    (the part of the grain that may already have burnt out near the web end; Phi the normal CDF).
+    the distance from where the flow was calibrated) and the uneven-burnout term
+    :func:`burnout_spread_sigma`.
     """
-    from scipy.special import ndtr
-
     unc = motor.uncertainty
     w = motor.grain.web_thickness
     web = np.asarray(web, dtype=float)
     shape = unc.burn_area_shape * np.abs(web - (web_ref or 0.0)) / w
-    if unc.web_spread > 0:
-        end = ndtr((web - w) / (unc.web_spread * w))
-    else:
-        end = np.zeros_like(web)
-    return np.hypot(shape, end)
+    return np.hypot(shape, burnout_spread_sigma(web, motor))
+
+
+def burnout_spread_sigma(web, motor: Motor):
+    """Relative error of S_b(R) from uneven regression [-].
+
+    A real grain does not regress as one surface: its local webs differ by about
+    ``web_spread`` times the web (erosive burning, casting, inhibitor), so the burning area it
+    shows is the design curve averaged over a Gaussian spread of webs. Where the design curve
+    changes steeply (the web end of a BATES, the fins of a finocyl burning out) that average
+    departs from the curve; the departure ``|f * N(0, spread) - f| / f`` is taken as the one-sigma
+    error. Past the web the curve is zero (burnt out); before R = 0 it is f(0).
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    unc = motor.uncertainty
+    g = motor.grain
+    w = g.web_thickness
+    web = np.asarray(web, dtype=float)
+    if unc.web_spread <= 0:
+        return np.zeros_like(web)
+    n = 1024
+    dx = 2.0 * w / n
+    grid = np.arange(-0.5 * w, 1.5 * w, dx)
+    f = np.where(grid < 0, g.burn_area(0.0), g.burn_area(np.clip(grid, 0.0, None)))
+    blurred = gaussian_filter1d(f, unc.web_spread * w / dx, mode="nearest")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(f > 0, np.abs(blurred - f) / f, 1.0)
+    return np.interp(web, grid, np.minimum(rel, 1.0))
 
 
 def robust_sigma(x: np.ndarray) -> float:
