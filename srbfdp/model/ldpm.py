@@ -384,6 +384,12 @@ def _integrate_ode(rhs: _Rhs, motor: Motor, t_out: np.ndarray, rtol: float):
     melt_event.terminal = True
     melt_event.direction = 1
 
+    def exhausted_event(tt, yy):  # blown down to ambient after burnout: nothing left to integrate
+        return yy[IP] - 1.005 * rhs.pa
+
+    exhausted_event.terminal = True
+    exhausted_event.direction = -1
+
     def full_event(tt, yy):  # the hole reaches the site's geometric limit
         return yy[IRH] - rhs.r_h_max
 
@@ -402,6 +408,10 @@ def _integrate_ode(rhs: _Rhs, motor: Motor, t_out: np.ndarray, rtol: float):
             events.append(melt_event)
         if rhs.eroding and math.isfinite(rhs.r_h_max):
             events.append(full_event)
+        if not rhs.burning:
+            # near ambient the orifice law's square root makes the right-hand side non-Lipschitz
+            # and the solver crawls: stop at 0.5 % above ambient and hold that state
+            events.append(exhausted_event)
         if t_stop > t:
             sol = solve_ivp(rhs, (t, t_stop), y, method="LSODA", rtol=rtol, atol=atol, dense_output=True,
                             events=events or None, max_step=max(10 * tau, (t_stop - t) / 50))
@@ -425,9 +435,13 @@ def _integrate_ode(rhs: _Rhs, motor: Motor, t_out: np.ndarray, rtol: float):
                         events_seen["full"] = t
                         rhs.eroding = False
                         y[IRH] = rhs.r_h_max
+                    elif ev is exhausted_event:
+                        events_seen["exhausted"] = t
                     else:
                         events_seen["melt"] = t
                         _apply(rhs, "erode", y, t)
+                if "exhausted" in events_seen:
+                    break
                 continue
             t = t_reached
         if nxt is not None:
