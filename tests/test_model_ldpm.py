@@ -161,7 +161,8 @@ def test_ablating_throat_follows_integral_form(motor):
     m = motor.with_changes(nozzle=dataclasses.replace(motor.nozzle, ablation=Ablation(v_ref=1e-4, beta=0.2)))
     s = simulate(m, rate=1000)
     r = radius_from_pressure(s.time, s.pressure, m.nozzle.throat_radius, m.nozzle.ablation)
-    assert np.allclose(r, s.throat_radius, rtol=2e-5)
+    live = s.pressure > 1.01 * m.ambient_pressure  # the simulator holds its state once blown down
+    assert np.allclose(r[live], s.throat_radius[live], rtol=2e-5)
 
 
 @pytest.mark.skipif(not REALDATA.exists(), reason="shared/realdata is absent")
