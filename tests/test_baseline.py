@@ -169,3 +169,18 @@ def test_real_firing_with_an_added_breach_and_its_unbreached_sister():
     scalar = analyze_firing(breached, motor)
     e_scalar = float(np.sqrt(np.mean((scalar.reconstruction.hole_area[m] - truth[m]) ** 2)) / truth[m].max())
     assert e_scalar > err
+
+
+def test_predict_uses_the_designs_baseline(design, true_motor, sister):
+    """A design with a learned baseline: the breach hidden by the shape error is found and predicted."""
+    from srbfdp.prognose.run import predict_firing
+
+    with_base = design.with_changes(baseline=learn_baseline([sister], design))
+    fault = FaultSpec(true_motor.site("side_wall"), onset=3.0, initial_radius=1e-3, delay=0.5, erosion_rate=1e-3)
+    sim = simulate(true_motor, rate=1000, fault=fault)
+    f = measured(sim, seed=2)
+    truth = float(np.interp(8.0, sim.time, sim.hole_area))
+    pred = predict_firing(f, with_base, at=5.5, to=8.0, model="circular", samples=400)
+    p05, p50, p95 = pred.forecast.hole_area[:, -1]
+    assert abs(p50 / truth - 1) < 0.10, f"median {p50 * 1e6:.1f} mm2 vs truth {truth * 1e6:.1f} mm2"
+    assert p05 <= truth <= p95

@@ -82,7 +82,7 @@ class PressureTerms:
 
 
 def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_rate_scale: float = 1.0,
-                   flow_scale: float = 1.0) -> PressureTerms:
+                   flow_scale: float = 1.0, baseline=None) -> PressureTerms:
     """Build the known functions of Eq. 20 from a measured trace (Algorithm C steps 1-3).
 
     ``flow_scale`` (the calibration k = nominal s_et/s_t) is folded into the throat so that the
@@ -94,6 +94,8 @@ def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_ra
         Time [s] and absolute pressure [Pa].
     ignition : float, optional
         Time the web integral starts from [s]; default the first sample.
+    baseline : motor.Baseline, optional
+        A learned correction k(R) along the web; it replaces the scalar ``flow_scale``.
     """
     from ..physics import ablation, burn
 
@@ -110,7 +112,8 @@ def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_ra
     pr = motor.propellant
     gain = pr.gamma * pr.Gamma * np.sqrt(pr.rgt0) / vol
     return PressureTerms(
-        t=t, gain=gain, burn_area=sb, free_volume=vol, throat_area=np.pi * r_t**2 * flow_scale,
+        t=t, gain=gain, burn_area=sb, free_volume=vol,
+        throat_area=np.pi * r_t**2 * (np.interp(web, baseline.web, baseline.correction) if baseline is not None else flow_scale),
         throat_area0=motor.nozzle.throat_area, gamma=pr.gamma, rgt0=pr.rgt0, density=pr.density,
         burn_rate_scale=burn_rate_scale, motor=motor,
     )

@@ -61,6 +61,7 @@ class StartState:
     flow_scale: float = 1.0  # calibration k [-]
     flow_scale_sigma: float = 0.0  # relative one-sigma of k [-]
     thrust_scale: float = 1.0  # [-]
+    baseline: object | None = None  # motor.Baseline: k(R) along the web instead of flow_scale
 
 
 @dataclass(frozen=True)
@@ -166,7 +167,14 @@ def forecast(motor: Motor, start: StartState, to: float, kind: str, model, param
     abl = motor.nozzle.ablation
     rt0 = motor.nozzle.throat_radius
     web_max = motor.grain.web_thickness
-    k = start.flow_scale * (1.0 + start.flow_scale_sigma * rng.standard_normal(N))
+    k_noise = 1.0 + start.flow_scale_sigma * rng.standard_normal(N)
+    base = start.baseline
+
+    def k_of(R):  # the nominal s_et/s_t: the learned baseline along the web, else the scalar calibration
+        if base is None:
+            return start.flow_scale * k_noise
+        return np.interp(R, base.web, base.correction) * k_noise
+
     R = np.full(N, start.web)
     rt = np.full(N, start.throat_radius)
     burn_t = np.full(N, np.inf)
@@ -203,7 +211,7 @@ def forecast(motor: Motor, start: StartState, to: float, kind: str, model, param
         sh = hole_now(t, Rh)
         if j > 0:
             sh = np.where(burning, sh, SH[j - 1])
-        s_et = k * np.pi * rt * rt + sh
+        s_et = k_of(R) * np.pi * rt * rt + sh
         p_qs = _qs_pressure(motor, sb, s_et, p_qs if j > 0 else p, start.burn_rate_scale)
         p = p_qs
         if j > 0 and h > 0:

@@ -133,6 +133,7 @@ def _start_state(cut: Firing, motor: Motor, ignition: float, cal: dict, factor: 
         time=float(t[-1]), pressure=float(np.mean(p[-max(factor, 1):])), web=web, throat_radius=rt,
         burn_rate_scale=f_a, flow_scale=float(cal.get("flow_scale") or 1.0),
         flow_scale_sigma=float(cal.get("flow_scale_sigma") or 0.0), thrust_scale=float(cal.get("thrust_scale") or 1.0),
+        baseline=motor.baseline,
     )
 
 
@@ -209,7 +210,7 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
     t1 = _time.perf_counter()
     terms = pressure_terms(cut.time, cut.pressure, motor, ignition=an.ignition_s,
                            burn_rate_scale=float(cal.get("burn_rate_scale") or 1.0),
-                           flow_scale=float(cal.get("flow_scale") or 1.0))
+                           flow_scale=float(cal.get("flow_scale") or 1.0), baseline=motor.baseline)
     cal_end = (cal.get("window_s") or [an.ignition_s, an.ignition_s])[1]
     w0 = max(float(cal_end), onset - PRE_ONSET_LOOKBACK_S)
     data = po.prepare(cut.time, cut.pressure, terms, w0, at, factor)
