@@ -1,4 +1,4 @@
-"""Growth models of the case-breach hole area s_h(t) for the prognosis (MODEL.md 'Prognostics',
+r"""Growth models of the case-breach hole area s_h(t) for the prognosis (MODEL.md 'Prognostics',
 'Hole growth'; paper Sec. 7, Eq. 18, 22-23, 28, 35).
 
 Two kinds of model:

@@ -1,4 +1,4 @@
-"""Posterior of the growth-model parameters from the pressure increments (MODEL.md 'Prognostics',
+r"""Posterior of the growth-model parameters from the pressure increments (MODEL.md 'Prognostics',
 Eq. 20 with Eq. 12-16; paper Sec. 7).
 
 Data: the measured pressure over the fit window ``[start, at]``, block-averaged
