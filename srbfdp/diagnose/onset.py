@@ -12,8 +12,8 @@ divided by sqrt 2, so slow trends do not inflate it) and the allowance
 throat area) plus two sigma of the calibration uncertainty of the nominal flow, so that an
 excess within what the calibration cannot resolve never accumulates. The onset estimate is
 the start of the run that raised the alarm (the last block where g was 0), the classical CUSUM
-change-point estimate, moved back to the first block after the last one whose excess was within
-two sigma (noise and calibration) of zero, where the hole first shows, and dated by the end of
+change-point estimate, refined by a change-point regression (a level, then a step and a
+quadratic growth; the least-squares break within 2 s before the run), and dated by the end of
 that block (the hole opened inside it). A breach is declared when the alarm rings and the smoothed hole area
 exceeds delta * s_t0.
 """
@@ -112,11 +112,10 @@ def detect_onset(
     zeros = np.flatnonzero(g[: ia + 1] == 0.0)
     i0 = int(zeros[-1]) + 1 if zeros.size else 0
     i0 = min(i0, ia)
-    # refine: the hole becomes visible before it passes the allowance; go back to the last block
-    # (before the run) whose excess is within two sigma of zero (noise and calibration)
-    quiet = np.flatnonzero(xb[: i0 + 1] <= 2.0 * sigma + 2.0 * cb[: i0 + 1])
-    if quiet.size:
-        i0 = min(int(quiet[-1]) + 1, i0)
+    # refine by a change-point regression: before the onset the excess holds a level, from it a
+    # hole adds a step (its initial size) and a quadratic growth; the onset is the break that fits
+    # best, searched over the REFINE_S seconds before the CUSUM run started
+    i0 = _refine_onset(tb, xb, i0, ia, block_s)
     big = np.asarray(hole_area)[active] > delta * throat_area0
     detected = bool(big.any())
     # the hole opened inside block i0: date it by the block's end, where it is surely there
@@ -125,6 +124,38 @@ def detect_onset(
         detected, t_onset if detected else None, float(tb[ia]), float(g.max()), threshold, delta,
         block_s, float(sigma),
     )
+
+
+#: How far before the start of the CUSUM run the change-point regression looks for the onset [s].
+REFINE_S = 2.0
+
+
+def _refine_onset(tb, xb, i0: int, ia: int, block_s: float) -> int:
+    """Least-squares break point of x_b = L + [b >= c] (A + B tau + C tau^2), tau = t_b - t_c.
+
+    Candidates c run from REFINE_S before the CUSUM run's start to it; the fit uses the blocks from
+    20 before the first candidate to the alarm. Returns the block index of the break.
+    """
+    n_back = int(round(REFINE_S / block_s))
+    c_lo = max(1, i0 - n_back)
+    j0 = max(0, c_lo - 20)
+    j1 = max(ia + 1, i0 + 8)
+    t = tb[j0:j1]
+    y = xb[j0:j1]
+    if y.size < 8 or i0 <= c_lo:
+        return i0
+    best, best_c = np.inf, i0
+    for c in range(c_lo, i0 + 1):
+        k = c - j0
+        on = np.zeros(y.size)
+        on[k:] = 1.0
+        tau = (t - tb[c]) * on
+        X = np.column_stack((np.ones(y.size), on, tau, tau * tau))
+        coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+        sse = float(np.sum((y - X @ coef) ** 2))
+        if sse < best:
+            best, best_c = sse, c
+    return best_c
 
 
 def _cusum(z: np.ndarray) -> np.ndarray:
