@@ -318,3 +318,216 @@ def test_decimate_stride_fallback(monkeypatch):
     xo, yo = decimate_for_plot(x, y, n_out=500)
     assert xo.size <= 500, f"expected <= 500 points, got {xo.size}"
     assert yo[0] == 0.0 and yo[-1] == 1.0, f"expected ends 0 and 1, got {yo[0]}, {yo[-1]}"
+
+
+# ---------------------------------------------------------------- page layout and readability
+
+NBSP = "\u00a0"
+
+
+def _page(result=None, **summary_changes):
+    s = analysis_summary(result or make_result())
+    s.update(summary_changes)
+    figs = {"pressure.png": b"\x89PNG\r\n\x1a\nfake", "hole_area.png": b"\x89PNG\r\n\x1a\nfake"}
+    html = render_html("t", s, figs, s["inputs"], s["versions"], {"hole_area": hole_area_table(make_result())})
+    return s, html
+
+
+@pytest.mark.parametrize(
+    ("value", "want"),
+    [
+        (34893.878959735965, "34,894"),  # whole from 10**4 on, not rounded to 34,890
+        (6.0710439177947305, "6.071"),
+        (880.54, "880.5"),
+        (0.000467595, "0.0004676"),
+        (2.2588330676465754e-05, "2.259e-05"),
+        (-0.00274221, "-0.002742"),
+        (3.214e10, "3.214e+10"),
+        (0.0, "0"),
+    ],
+)
+def test_fmt_sig_rounds_to_four_significant_digits(value, want):
+    from srbfdp.report.html import fmt_sig
+
+    assert fmt_sig(value) == want, f"expected {want!r}, got {fmt_sig(value)!r}"
+
+
+def test_sections_in_reading_order():
+    _, html = _page()
+    order = ['id="verdict"', 'id="key-numbers"', 'id="plots"', 'id="detector"', 'id="calibration"',
+             'id="notes"', 'id="tables"', 'id="inputs"', 'id="versions"']
+    pos = [html.find(k) for k in order]
+    assert all(p >= 0 for p in pos), f"missing sections: {[k for k, p in zip(order, pos) if p < 0]}"
+    assert pos == sorted(pos), f"expected sections in the order {order}, got positions {pos}"
+
+
+def test_verdict_facts_breach():
+    from srbfdp.report.html import verdict_facts
+
+    s = analysis_summary(make_result())
+    facts = dict(verdict_facts(s))
+    assert facts["Onset"].startswith("3.210 s"), f"got {facts['Onset']!r}"
+    # 312 mm2 / 645.16 mm2 per in2 = 0.4836 in2; d = sqrt(4 * 312 / pi) = 19.93 mm = 0.7847 in
+    area = facts["Max hole area"]
+    for part in (f"312.0{NBSP}mm²", f"0.484{NBSP}in²", "at 3.800 s", f"19.9{NBSP}mm", f"0.785{NBSP}in"):
+        assert part in area, f"expected {part!r} in {area!r}"
+    assert facts["Site"].startswith(f"port_closure, confidence 87{NBSP}%"), f"got {facts['Site']!r}"
+    assert f"side_wall 13{NBSP}%" in facts["Site"], f"got {facts['Site']!r}"
+    assert facts["Fault mode"] == "case_breach: effective throat grew while the nozzle law did not", facts["Fault mode"]
+
+
+def test_verdict_box_kinds():
+    _, html = _page()
+    assert 'class="verdict bad"' in html and ">CASE BREACH<" in html
+    nominal = analysis_summary(make_result(breach=False))
+    nominal["breach"]["detector"] = {"threshold_sigma": 10.0, "statistic_max": 2.5}
+    _, html = _page(make_result(breach=False), breach=nominal["breach"])
+    assert 'class="verdict ok"' in html and ">NO BREACH<" in html
+    assert "peak statistic 2.5 against the alarm threshold 10 (no alarm)" in html, \
+        "a nominal verdict says how far the detector was from its alarm"
+    _, html = _page(make_result(breach=False), fault_mode="nozzle_anomaly", fault_mode_reason="the throat grew")
+    assert 'class="verdict warn"' in html and "NO CASE BREACH — nozzle anomaly" in html
+    assert "nozzle_anomaly: the throat grew" in html
+
+
+def test_max_hole_fraction_of_throat_in_summary():
+    s = analysis_summary(make_result())
+    # make_result: s_t = 1.1e-3 + 1e-5 t [m2]; max 312e-6 m2 at 3.8 s -> 312e-6 / 1.138e-3 = 0.2742
+    got = s["breach"]["max_hole_fraction_of_throat"]
+    assert got == pytest.approx(312e-6 / 1.138e-3, rel=2e-4), f"expected 0.2742, got {got}"
+    assert "max_hole_fraction_of_throat" in s["units"]
+
+
+def test_key_numbers_hole_rows_and_thrust_in_newtons():
+    rows = {label: (si, us) for label, si, us in key_numbers(analysis_summary(make_result()))}
+    assert rows["Max hole area"] == ("312.0 mm²", "0.484 in²"), f"got {rows['Max hole area']}"
+    assert rows["Equivalent hole diameter"] == ("19.9 mm", "0.785 in"), f"got {rows['Equivalent hole diameter']}"
+    assert rows["Max hole area / nozzle throat"][0] == f"27.4{NBSP}%", f"got {rows['Max hole area / nozzle throat']}"
+    rows = {label: (si, us) for label, si, us in key_numbers({"peak_thrust_measured_N": 4448.2216152605})}
+    assert rows["Peak thrust (measured)"] == ("4,448 N", "1,000 lbf"), f"got {rows['Peak thrust (measured)']}"
+    nominal = {label for label, _, _ in key_numbers(analysis_summary(make_result(breach=False)))}
+    assert "Max hole area" not in nominal and "Largest hole-area estimate (not significant)" in nominal, nominal
+
+
+def _calibration_with_baseline():
+    return {
+        "source": "nominal firing a.csv", "window_s": None,
+        "burn_rate_scale": 1.0, "flow_scale": 0.9996, "flow_scale_sigma": 0.0003, "thrust_scale": 1.0231,
+        "meaning": {"flow_scale": "nominal s_et/s_t"},
+        "notes": ["one sister only"],
+        "per_firing": [{"source": "a.csv", "window_s": [0.128, 9.774], "burn_rate_scale": 0.9996,
+                        "flow_scale": 0.9996, "flow_scale_sigma": 0.0003, "thrust_scale": 1.0231}],
+        "baseline": {"sources": ["a.csv"], "web_m": [0.000533, 0.037588], "correction_range": [0.99950, 0.99957],
+                     "spread_max": 0.0013088, "smoother": "cubic smoothing spline"},
+    }
+
+
+def test_calibration_view_readable():
+    from srbfdp.report.html import calibration_view
+
+    view = calibration_view(_calibration_with_baseline())
+    rows = {label: (value, meaning) for label, value, meaning in view["rows"]}
+    flow = ("×0.9996 ± 0.0003 (−0.04 %)".replace(" ", NBSP), "nominal s_et/s_t")
+    assert rows["Flow scale"] == flow, f"got {rows['Flow scale']}"
+    assert rows["Thrust scale"][0] == f"×1.0231{NBSP}(+2.31{NBSP}%)", f"got {rows['Thrust scale']}"
+    assert rows["Burn-rate scale"][0] == f"×1.0000{NBSP}(0.00{NBSP}%)", f"got {rows['Burn-rate scale']}"
+    assert rows["Window"][0] == "whole burn", f"got {rows['Window']}"
+    assert view["per_firing"][0]["window"] == "0.128 – 9.774 s", f"got {view['per_firing'][0]}"
+    base = dict(view["baseline"])
+    # 0.533 mm = 0.0210 in, 37.588 mm = 1.480 in
+    assert base["Web covered"] == "0.53 – 37.59 mm (0.021 – 1.480 in)", f"got {base['Web covered']!r}"
+    assert base["Correction k(R)"] == "0.99950 – 0.99957", f"got {base['Correction k(R)']!r}"
+    assert base["Largest spread of k(R)"] == f"0.131{NBSP}%", f"got {base['Largest spread of k(R)']!r}"
+    assert view["notes"] == ["one sister only"] and view["extra"] == [], view
+
+
+def test_calibration_rendered_as_table_not_json():
+    _, html = _page(calibration=_calibration_with_baseline())
+    section = html[html.find('id="calibration"'):html.find('id="notes"')]
+    assert 'id="baseline"' in section and "Baseline k(R)" in section, "the baseline entry must be shown"
+    assert "Sister firings" in section and "cubic smoothing spline" in section
+    assert "{" not in section and "&#34;" not in section, "calibration must not be raw JSON"
+    assert "×0.9996" in section
+
+
+def test_table_preview_rows_at_events():
+    from srbfdp.report.html import _preview
+
+    s = analysis_summary(make_result())
+    p = _preview(hole_area_table(make_result()), s)
+    labelled = [e for e in p["events"] if e]
+    # ignition 0.2 s, onset 3.21 s, max 3.8 s and burnout 3.8 s (same row)
+    assert labelled == ["ignition", "breach onset", "max hole area, burnout"], f"got {labelled}"
+    assert len(p["rows"]) == 8, f"expected 8 rows, got {len(p['rows'])}"
+    times = [float(r[0]) for r in p["rows"]]
+    assert times == sorted(times), f"rows must run in time, got {times}"
+
+
+def test_page_offline_and_wraps_long_text():
+    long_note = "x" * 400
+    s, html = _page(notes=[long_note, "second"])
+    assert "http://" not in html and "https://" not in html, "no network reference may remain"
+    assert "url(" not in html and "@import" not in html, "no stylesheet may load anything"
+    assert f"<li>{long_note}</li>" in html and "<li>second</li>" in html, "notes are a list"
+    style = html[html.find("<style>"):html.find("</style>")]
+    assert re.search(r"ul\.notes li \{[^}]*overflow-wrap: anywhere", style), "long notes must wrap"
+    assert re.search(r"\.scroll \{[^}]*overflow-x: auto", style), "wide tables scroll inside their box"
+    tables = re.findall(r"(<div class=\"scroll\">\s*)?<table class=\"data\">", html)
+    assert tables and all(t for t in tables), "every data table preview sits in a scroll box"
+    assert re.search(r"figure img \{[^}]*max-width: 100%", style), "plots shrink to the page"
+
+
+def test_inputs_not_repeated():
+    _, html = _page()
+    section = html[html.find('id="inputs"'):html.find('id="versions"')]
+    assert section.count("firings/demo_&lt;1&gt;.csv") == 1, "the firing path must be listed once under Inputs"
+    assert "subscale-demo" in section, "the motor name stays"
+
+
+def test_plots_band_and_model_only_inside_the_window():
+    from matplotlib.collections import PolyCollection
+
+    from dataclasses import replace
+
+    r = make_result()
+    rec = r.reconstruction  # a band that is finite outside the window too, as the reconstruction gives it
+    r = replace(r, reconstruction=replace(rec, hole_area_lo=np.nan_to_num(rec.hole_area_lo, nan=-5e-4),
+                                          hole_area_hi=np.nan_to_num(rec.hole_area_hi, nan=5e-4)))
+    figs = analysis_figures(r)
+    t0, t1 = 0.2, 3.8  # make_result: active for 0.2 <= t <= 3.8 (within one sample)
+    step = 4.0 / 399
+    ax = figs["hole_area.png"].axes[0]
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection) and c.get_label() == "uncertainty band"]
+    assert len(bands) == 1, f"expected one band, got {len(bands)}"
+    xs = np.concatenate([p.vertices[:, 0] for p in bands[0].get_paths()])
+    assert xs.min() >= t0 - step and xs.max() <= t1 + step, f"band spans {xs.min():.3f}-{xs.max():.3f} s"
+    ax = figs["pressure.png"].axes[0]
+    model = [ln for ln in ax.get_lines() if ln.get_label() == "nominal model"]
+    assert len(model) == 1, "one labelled model line"
+    x = np.asarray(model[0].get_xdata(), float)
+    assert x.min() >= t0 - step and x.max() <= t1 + step, f"model drawn over {x.min():.3f}-{x.max():.3f} s"
+
+
+def test_other_summary_keys_grouped():
+    s = analysis_summary(make_result())
+    s.update({"window_s": 0.1, "n_windows": 103, "prediction": {"at_s": 6.0, "model": "disk_edge"}})
+    html = render_html("t", s, {}, s["inputs"], s["versions"])
+    assert html.count('id="results"') == 1 and "n_windows" in html, "scalars share one table"
+    assert "prediction.at_s" in html and "<h2>Prediction</h2>" in html, "a mapping keeps its own section"
+
+
+def test_detector_rows_labelled_with_units():
+    from srbfdp.report.html import detector_rows
+
+    det = {"name": "cusum", "threshold_sigma": 10.0, "min_breach_fraction_of_throat": 0.02, "block_s": 0.05356,
+           "alarm_s": 4.365, "overpressure_alarm_s": None,
+           "fault_mode_chi2": {"nozzle_anomaly": 56281.77, "burn_area_anomaly": None}}
+    rows = {label: (value, key) for label, value, key in detector_rows(det)}
+    assert rows["Alarm threshold"] == ("10 σ", "threshold_sigma"), f"got {rows['Alarm threshold']}"
+    assert rows["Smallest breach sought"][0] == f"2{NBSP}% of the throat", f"got {rows['Smallest breach sought']}"
+    assert rows["Block length"][0] == "53.6 ms", f"got {rows['Block length']}"  # 0.05356 s
+    assert rows["Alarm"][0] == "4.365 s" and rows["Overpressure alarm (s_et below s_t)"][0] == "none"
+    chi2 = rows["χ² of nozzle_anomaly"]
+    assert chi2 == ("56,282", "fault_mode_chi2.nozzle_anomaly"), f"got {chi2}"
+    assert rows["χ² of burn_area_anomaly"][0] == "not tested"
+    assert "name" not in {key for _, _, key in detector_rows(det)}, "the name is shown as the heading"

@@ -1,5 +1,9 @@
 """``index.html``: one self-contained page a person reads first (jinja2, autoescaped).
 
+Order: the verdict (breach or not, onset, max hole area, site and confidence, fault mode and
+its reason), the key numbers in SI and US customary units, the plots, the breach detector, the
+calibration, the notes, the table previews, and last the inputs and versions.
+
 Plots are embedded as base64 PNG data URIs; no external file, font, script or CDN.
 """
 
@@ -8,16 +12,19 @@ from __future__ import annotations
 import base64
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 
 from .summary import M2_PER_IN2, N_PER_LBF, PA_PER_PSI
 
-__all__ = ["render_html", "verdict_text", "key_numbers"]
+__all__ = [
+    "render_html", "verdict_text", "key_numbers", "verdict_facts", "detector_rows", "calibration_view", "fmt_sig",
+]
 
 _TEMPLATES = Path(__file__).with_name("templates")
 _HANDLED = {
@@ -26,7 +33,19 @@ _HANDLED = {
     "burn_time_s", "total_impulse_Ns", "peak_pressure_Pa", "peak_thrust_measured_N",
     "peak_thrust_model_N", "n_samples", "has_thrust",
 }
+M_PER_IN = 0.0254
 
+# what each analysis plot shows, under the plot
+CAPTIONS = {
+    "pressure.png": "Measured chamber pressure against the nominal (no-hole) model of the design; "
+                    "the shaded span is the analysis window (ignition to the tail-off knee).",
+    "hole_area.png": "Case-breach hole area s_h = s_et - s_t reconstructed by Algorithm C, with its "
+                     "uncertainty band inside the analysis window; after the window the last value is held.",
+    "thrust.png": "Measured thrust against the load-cell model: nozzle thrust F_N plus the hole jet F_h "
+                  "projected on the motor axis for the diagnosed site.",
+    "residuals.png": "Top: pressure residual against the nominal model. Bottom: excess of the effective "
+                     "throat over the nozzle throat given by the ablation law (the hole seen as extra throat).",
+}
 
 def _env() -> Environment:
     env = Environment(
@@ -49,23 +68,58 @@ def _num(v) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def fmt_sig(v: float, digits: int = 4) -> str:
+    """``v`` rounded to ``digits`` significant digits for reading, with thousands separators.
+
+    Values of ``10**digits`` and more are shown whole (``34,894``), not rounded to ``34,890``;
+    below 1e-4 and from 1e9 on in scientific notation (``2.259e-05``).
+    """
+    f = float(v)
+    if not math.isfinite(f):
+        return "—"
+    if f == 0.0:
+        return "0"
+    a = abs(f)
+    if a < 1e-4 or a >= 1e9:
+        return f"{f:.{digits - 1}e}"
+    if a >= 10**digits:
+        return f"{f:,.0f}"
+    decimals = max(digits - 1 - math.floor(math.log10(a)), 0)
+    return f"{f:,.{decimals}f}"
+
+
 def _fmt(v: Any) -> str:
     if v is None:
         return "—"
-    if isinstance(v, bool):
+    if isinstance(v, (bool, np.bool_)):
         return "yes" if v else "no"
-    if isinstance(v, (int, float)) and not isinstance(v, bool):
-        f = float(v)
-        if not math.isfinite(f):
-            return "—"
-        return f"{int(v)}" if isinstance(v, int) else f"{f:.6g}"
+    if isinstance(v, (int, np.integer)):
+        return f"{int(v)}"
+    if isinstance(v, (float, np.floating)):
+        text = fmt_sig(float(v))
+        if "." in text and "e" not in text:  # 10.00 -> 10, 0.02000 -> 0.02: no false precision
+            text = text.rstrip("0").rstrip(".")
+        return text
     if isinstance(v, (list, tuple)):
+        if not v:
+            return "none"
         items = [_fmt(x) for x in v[:20]]
         more = f", … ({len(v)} in all)" if len(v) > 20 else ""
         return ", ".join(items) + more
     if isinstance(v, Mapping):
+        if not v:
+            return "none"
         return json.dumps(v, default=str)
     return str(v)
+
+
+def _pct(fraction: float, digits: int = 3) -> str:
+    return f"{fmt_sig(fraction * 100.0, digits)}\u00a0%"
+
+
+def _site_confidence(b: Mapping[str, Any]) -> str | None:
+    conf = _num(b.get("site_confidence"))
+    return None if conf is None else f"{conf * 100:.0f}\u00a0%"
 
 
 def verdict_text(summary: Mapping[str, Any]) -> str | None:
@@ -84,16 +138,89 @@ def verdict_text(summary: Mapping[str, Any]) -> str | None:
         text += f", max hole area {area * 1e6:.0f} mm² ({area / M2_PER_IN2:.2f} in²)"
     if b.get("site"):
         text += f", site {b['site']}"
-        conf = _num(b.get("site_confidence"))
+        conf = _site_confidence(b)
         if conf is not None:
-            text += f" (probability {conf:.0%})"
+            text += f" (confidence {conf})"
     return text
+
+
+def _verdict_kind(summary: Mapping[str, Any]) -> tuple[str, str]:
+    """(css class, headline) of the verdict box."""
+    b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
+    mode = summary.get("fault_mode")
+    if b.get("detected"):
+        return "bad", "CASE BREACH"
+    if mode in (None, "nominal"):
+        return "ok", "NO BREACH"
+    return "warn", f"NO CASE BREACH — {str(mode).replace('_', ' ')}"
+
+
+def _area_text(area: float) -> str:
+    return f"{fmt_sig(area * 1e6)}\u00a0mm² ({fmt_sig(area / M2_PER_IN2, 3)}\u00a0in²)"
+
+
+def _diameter_text(area: float) -> str:
+    d = math.sqrt(4.0 * area / math.pi)
+    return f"{fmt_sig(d * 1e3, 3)}\u00a0mm ({fmt_sig(d / M_PER_IN, 3)}\u00a0in)"
+
+
+def verdict_facts(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """(label, text) lines under the verdict: onset, hole area, site, fault mode, detector margin."""
+    b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
+    det = b.get("detector") if isinstance(b.get("detector"), Mapping) else {}
+    facts: list[tuple[str, str]] = []
+    if b.get("detected"):
+        onset = _num(b.get("onset_s"))
+        alarm = _num(det.get("alarm_s"))
+        if onset is not None:
+            text = f"{onset:.3f} s"
+            if alarm is not None:
+                text += f" (the detector alarmed at {alarm:.3f} s)"
+            facts.append(("Onset", text))
+        area = _num(b.get("max_hole_area_m2"))
+        if area is not None:
+            text = _area_text(area)
+            t_max = _num(b.get("time_of_max_s"))
+            if t_max is not None:
+                text += f" at {t_max:.3f} s"
+            if area > 0:
+                text += f"; equivalent diameter {_diameter_text(area)}"
+            frac = _num(b.get("max_hole_fraction_of_throat"))
+            if frac is not None:
+                text += f"; {_pct(frac, 3)} of the nozzle throat"
+            facts.append(("Max hole area", text))
+        if b.get("site"):
+            text = str(b["site"])
+            conf = _site_confidence(b)
+            if conf is not None:
+                text += f", confidence {conf}"
+            scores = b.get("site_scores")
+            if isinstance(scores, Mapping) and len(scores) > 1:
+                text += " (" + ", ".join(f"{k} {_num(v) * 100:.0f}\u00a0%" for k, v in scores.items()
+                                         if _num(v) is not None) + ")"
+            facts.append(("Site", text))
+        elif "site" in b:
+            facts.append(("Site", "not determined"))
+    mode = summary.get("fault_mode")
+    if mode:
+        reason = summary.get("fault_mode_reason")
+        facts.append(("Fault mode", f"{mode}: {reason}" if reason else str(mode)))
+    if not b.get("detected") and det:
+        stat, thr = _num(det.get("statistic_max")), _num(det.get("threshold_sigma"))
+        if stat is not None and thr is not None:
+            facts.append(("Detector", f"peak statistic {_fmt(stat)} against the alarm threshold "
+                                      f"{_fmt(thr)} (no alarm)"))
+        over = _num(det.get("overpressure_alarm_s"))
+        if over is not None:
+            facts.append(("Overpressure", f"the mirror detector (s_et below s_t) alarmed at {over:.3f} s"))
+    return facts
 
 
 def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
     """Rows (quantity, SI, US customary) for the numbers present in ``summary``."""
     rows: list[tuple[str, str, str]] = []
     b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
+    det = b.get("detector") if isinstance(b.get("detector"), Mapping) else {}
 
     def add(label, value, si, us=None):
         v = _num(value)
@@ -104,17 +231,27 @@ def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
     add("Burnout", summary.get("burnout_s"), lambda v: f"{v:.3f} s")
     add("Burn time", summary.get("burn_time_s"), lambda v: f"{v:.3f} s")
     add("Peak chamber pressure", summary.get("peak_pressure_Pa"),
-        lambda v: f"{v / 1e6:.3f} MPa", lambda v: f"{v / PA_PER_PSI:,.0f} psi")
+        lambda v: f"{fmt_sig(v / 1e6)} MPa", lambda v: f"{fmt_sig(v / PA_PER_PSI)} psi")
     add("Peak thrust (measured)", summary.get("peak_thrust_measured_N"),
-        lambda v: f"{v / 1e3:.3f} kN", lambda v: f"{v / N_PER_LBF:,.0f} lbf")
+        lambda v: f"{fmt_sig(v)} N", lambda v: f"{fmt_sig(v / N_PER_LBF)} lbf")
     add("Peak thrust (load-cell model)", summary.get("peak_thrust_model_N"),
-        lambda v: f"{v / 1e3:.3f} kN", lambda v: f"{v / N_PER_LBF:,.0f} lbf")
+        lambda v: f"{fmt_sig(v)} N", lambda v: f"{fmt_sig(v / N_PER_LBF)} lbf")
     add("Total impulse", summary.get("total_impulse_Ns"),
-        lambda v: f"{v / 1e3:.3f} kN s", lambda v: f"{v / N_PER_LBF:,.0f} lbf s")
+        lambda v: f"{fmt_sig(v)} N s", lambda v: f"{fmt_sig(v / N_PER_LBF)} lbf s")
     if b:
+        detected = bool(b.get("detected"))
         add("Breach onset", b.get("onset_s"), lambda v: f"{v:.3f} s")
-        add("Max hole area", b.get("max_hole_area_m2"),
-            lambda v: f"{v * 1e6:.1f} mm²", lambda v: f"{v / M2_PER_IN2:.3f} in²")
+        if detected:
+            add("Detector alarm", det.get("alarm_s"), lambda v: f"{v:.3f} s")
+        label = "Max hole area" if detected else "Largest hole-area estimate (not significant)"
+        add(label, b.get("max_hole_area_m2"),
+            lambda v: f"{fmt_sig(v * 1e6)} mm²", lambda v: f"{fmt_sig(v / M2_PER_IN2, 3)} in²")
+        area = _num(b.get("max_hole_area_m2"))
+        if detected and area is not None and area > 0:
+            d = math.sqrt(4.0 * area / math.pi)
+            rows.append(("Equivalent hole diameter", f"{fmt_sig(d * 1e3, 3)} mm", f"{fmt_sig(d / M_PER_IN, 3)} in"))
+        if detected:
+            add("Max hole area / nozzle throat", b.get("max_hole_fraction_of_throat"), lambda v: _pct(v, 3))
         add("Time of max hole area", b.get("time_of_max_s"), lambda v: f"{v:.3f} s")
     return rows
 
@@ -132,11 +269,211 @@ def _flatten(d: Any, prefix: str = "") -> list[tuple[str, str]]:
     return rows
 
 
-def _preview(df: pd.DataFrame, n: int = 8) -> dict[str, Any]:
-    head = df.head(n)
+# ---------------------------------------------------------------- detector
+
+def _s(v):
+    return f"{v:.3f} s"
+
+
+_DETECTOR = {  # key -> (label, how to show the value)
+    "threshold_sigma": ("Alarm threshold", lambda v: f"{_fmt(v)} σ"),
+    "min_breach_fraction_of_throat": ("Smallest breach sought", lambda v: f"{_fmt(v * 100)}\u00a0% of the throat"),
+    "block_s": ("Block length", lambda v: f"{fmt_sig(v * 1e3, 3)} ms"),
+    "noise_sigma_fraction_of_throat": ("Noise σ of s_h", lambda v: f"{_pct(v)} of the throat"),
+    "statistic_max": ("Peak statistic", _fmt),
+    "alarm_s": ("Alarm", _s),
+    "overpressure_alarm_s": ("Overpressure alarm (s_et below s_t)", _s),
+}
+
+
+def detector_rows(det: Mapping[str, Any]) -> list[tuple[str, str, str]]:
+    """(label, value, summary.json key) of the breach detector block, fault-mode chi2 included."""
+    rows: list[tuple[str, str, str]] = []
+    for key, value in det.items():
+        if key == "name":
+            continue
+        if key == "fault_mode_chi2" and isinstance(value, Mapping):
+            if not value:
+                rows.append(("Fault-mode χ²", "not evaluated (no anomaly)", f"{key}"))
+            for mode, chi2 in value.items():
+                f = _num(chi2)
+                rows.append((f"χ² of {mode}", _fmt(f) if f is not None else "not tested", f"{key}.{mode}"))
+            continue
+        label, show = _DETECTOR.get(key, (key.replace("_", " "), None))
+        f = _num(value)
+        if value is None:
+            text = "none"
+        elif show is not None and f is not None:
+            text = show(f)
+        else:
+            text = _fmt(value)
+        if isinstance(value, Mapping) and value:
+            rows.extend((f"{label}: {k}", t, f"{key}.{k}") for k, t in _flatten(value))
+        else:
+            rows.append((label, text, key))
+    return rows
+
+
+# ---------------------------------------------------------------- calibration
+
+_SCALES = (("burn_rate_scale", "Burn-rate scale"), ("flow_scale", "Flow scale"), ("thrust_scale", "Thrust scale"))
+
+
+def _scale_text(v: Any, sigma: Any = None) -> str:
+    f = _num(v)
+    if f is None:
+        return "—"
+    nb = "\u00a0"  # one unbreakable group in a narrow column
+    text = f"×{f:.4f}"
+    s = _num(sigma)
+    if s is not None:
+        text += f"{nb}±{nb}{s:.4f}"
+    change = (f - 1.0) * 100.0
+    if abs(change) < 0.005:
+        return text + f"{nb}(0.00{nb}%)"
+    return text + f"{nb}({'+' if change > 0 else '−'}{abs(change):.2f}{nb}%)"
+
+
+def _window_text(w: Any) -> str:
+    if isinstance(w, Sequence) and not isinstance(w, str) and len(w) == 2 and all(_num(x) is not None for x in w):
+        return f"{float(w[0]):.3f} – {float(w[1]):.3f} s"
+    return _fmt(w)
+
+
+def _range_text(r: Any, scale: float = 1.0, unit: str = "", digits: int = 4) -> str:
+    if isinstance(r, Sequence) and not isinstance(r, str) and len(r) == 2 and all(_num(x) is not None for x in r):
+        lo, hi = (fmt_sig(float(x) * scale, digits) for x in r)
+        return f"{lo} – {hi}{(' ' + unit) if unit else ''}"
+    return _fmt(r)
+
+
+def _baseline_rows(b: Mapping[str, Any]) -> list[tuple[str, str]]:
+    rows: list[tuple[str, str]] = []
+    done = set()
+
+    def row(key, label, text):
+        if key in b:
+            rows.append((label, text))
+            done.add(key)
+
+    row("sources", "Sister firings", _fmt(b.get("sources")))
+    web = b.get("web_m")
+    if isinstance(web, Sequence) and len(web) == 2 and all(_num(x) is not None for x in web):
+        mm = f"{float(web[0]) * 1e3:.2f} – {float(web[1]) * 1e3:.2f} mm"
+        inch = f"{float(web[0]) / M_PER_IN:.3f} – {float(web[1]) / M_PER_IN:.3f} in"
+        row("web_m", "Web covered", f"{mm} ({inch})")
+    else:
+        row("web_m", "Web covered", _fmt(web))
+    row("correction_range", "Correction k(R)", _range_text(b.get("correction_range"), digits=5))
+    if _num(b.get("spread_max")) is not None:
+        row("spread_max", "Largest spread of k(R)", _pct(float(b["spread_max"])))
+    tc = b.get("thrust_correction")
+    if isinstance(tc, Sequence) and not isinstance(tc, str) and tc:
+        vals = [x for x in (_num(v) for v in tc) if x is not None]
+        text = f"{len(tc)} points, {fmt_sig(min(vals), 5)} – {fmt_sig(max(vals), 5)}" if vals else _fmt(tc)
+        row("thrust_correction", "Load-cell throat correction k_F(R)", text)
+    row("smoother", "Smoother", _fmt(b.get("smoother")))
+    for k, v in b.items():
+        if k not in done:
+            rows.extend((key, text) for key, text in _flatten(v, str(k)))
+    return rows
+
+
+def calibration_view(cal: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """The calibration block as display rows: scales with their meaning, per-firing rows, baseline."""
+    if not cal:
+        return None
+    meaning = cal.get("meaning") if isinstance(cal.get("meaning"), Mapping) else {}
+    rows: list[tuple[str, str, str]] = []
+    if "source" in cal:
+        source = _fmt(cal.get("source"))
+        if source == "self":
+            source = "self (this firing's own start)"
+        rows.append(("Source", source, "where the nominal parameters were learned"))
+    if "window_s" in cal:
+        rows.append(("Window", _window_text(cal.get("window_s")) if cal.get("window_s") is not None else "whole burn",
+                     "time span of the firing used to calibrate"))
+    for key, label in _SCALES:
+        if key in cal:
+            sigma = cal.get("flow_scale_sigma") if key == "flow_scale" else None
+            rows.append((label, _scale_text(cal.get(key), sigma), str(meaning.get(key, ""))))
+    per_firing = []
+    for item in cal.get("per_firing") or []:
+        if isinstance(item, Mapping):
+            per_firing.append({
+                "source": _fmt(item.get("source")),
+                "window": _window_text(item.get("window_s")),
+                **{key: _scale_text(item.get(key), item.get("flow_scale_sigma") if key == "flow_scale" else None)
+                   for key, _ in _SCALES},
+            })
+    baseline = _baseline_rows(cal["baseline"]) if isinstance(cal.get("baseline"), Mapping) else None
+    known = {"source", "window_s", "meaning", "notes", "per_firing", "baseline", "flow_scale_sigma"}
+    known |= {k for k, _ in _SCALES}
+    extra = [(k, t) for key, v in cal.items() if key not in known for k, t in _flatten(v, str(key))]
+    return {
+        "rows": rows,
+        "per_firing": per_firing,
+        "scale_labels": [label for _, label in _SCALES],
+        "baseline": baseline,
+        "notes": [str(n) for n in (cal.get("notes") or [])],
+        "extra": extra,
+    }
+
+
+# ---------------------------------------------------------------- tables and page
+
+
+def _events(summary: Mapping[str, Any]) -> list[tuple[str, float]]:
+    b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
+    found = [
+        ("ignition", _num(summary.get("ignition_s"))),
+        ("breach onset", _num(b.get("onset_s"))),
+        ("max hole area", _num(b.get("time_of_max_s"))),
+        ("burnout", _num(summary.get("burnout_s"))),
+    ]
+    return [(name, t) for name, t in found if t is not None]
+
+
+def _cell(column: Any, v: Any) -> str:
+    """A table-preview cell: times to the millisecond, other floats to 4 significant digits."""
+    v = v.item() if hasattr(v, "item") else v
+    f = _num(v) if isinstance(v, float) else None
+    if f is None:
+        return _fmt(v)
+    if str(column) == "time_s" or str(column).endswith("_s"):
+        return f"{f:.3f}"
+    return fmt_sig(f)
+
+
+def _preview(df: pd.DataFrame, summary: Mapping[str, Any] | None = None, n: int = 8) -> dict[str, Any]:
+    """Rows at the firing's events (ignition, onset, max, burnout) and spread between, or the first rows."""
+    labels: dict[int, str] = {}
+    how = "first rows"
+    if "time_s" in df.columns and len(df) > n:
+        t = df["time_s"].to_numpy(dtype=np.float64)
+        finite = np.isfinite(t)
+        if finite.any() and np.all(np.diff(t[finite]) >= 0):
+            t0, t1 = float(t[finite][0]), float(t[finite][-1])
+            for name, when in _events(summary or {}):
+                if t0 <= when <= t1:
+                    i = int(np.clip(np.searchsorted(t, when), 0, len(t) - 1))
+                    labels[i] = f"{labels[i]}, {name}" if i in labels else name
+            fill = max(n - len(labels), 0)
+            for i in np.linspace(0, len(t) - 1, fill + 2).round().astype(int)[1:-1]:
+                labels.setdefault(int(i), "")
+            how = "rows at the events and spread between" if any(labels.values()) else "rows spread over the record"
+    if labels:
+        idx = sorted(labels)
+        head = df.iloc[idx]
+    else:
+        idx = list(range(min(n, len(df))))
+        head = df.head(n)
     return {
         "columns": [str(c) for c in head.columns],
-        "rows": [[_fmt(v.item() if hasattr(v, "item") else v) for v in row] for row in head.itertuples(index=False)],
+        "rows": [[_cell(c, v) for c, v in zip(head.columns, row)] for row in head.itertuples(index=False)],
+        "events": [labels.get(i, "") for i in idx],
+        "has_events": any(labels.get(i) for i in idx),
+        "how": how,
         "n_rows": int(len(df)),
     }
 
@@ -151,38 +488,51 @@ def render_html(
 ) -> str:
     """The report page as one string; every plot inline as ``data:image/png;base64``."""
     figures = [
-        {"name": name, "uri": "data:image/png;base64," + base64.b64encode(png).decode("ascii")}
+        {"name": name, "caption": CAPTIONS.get(name, ""),
+         "uri": "data:image/png;base64," + base64.b64encode(png).decode("ascii")}
         for name, png in figures_png.items()
     ]
     breach = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else None
-    breach_rows = []
-    if breach:
-        for k in ("site", "site_confidence", "site_scores", "detector"):
-            if breach.get(k) not in (None, {}, []):
-                breach_rows.extend(_flatten(breach[k], k) if isinstance(breach[k], Mapping) else [(k, _fmt(breach[k]))])
-    header = [
+    detector = breach.get("detector") if breach and isinstance(breach.get("detector"), Mapping) else {}
+    input_rows = _flatten(dict(inputs or {}))
+    given = {text for _, text in input_rows}
+    identity = [  # what the inputs do not already say
         (label, _fmt(summary.get(key)))
         for label, key in (("Firing", "firing"), ("Motor", "motor"), ("Motor design", "motor_source"),
                            ("Method", "method"), ("Samples", "n_samples"))
-        if summary.get(key) not in (None, "")
+        if summary.get(key) not in (None, "") and _fmt(summary.get(key)) not in given
     ]
+    subtitle = " · ".join(
+        text for text in (
+            f"motor {summary['motor']}" if summary.get("motor") else "",
+            f"method {summary['method']}" if summary.get("method") else "",
+            f"{summary['n_samples']} samples" if summary.get("n_samples") else "",
+        ) if text
+    )
+    kind, headline = _verdict_kind(summary) if breach else ("info", "")
     others = {k: v for k, v in summary.items() if k not in _HANDLED}
     ctx = {
         "title": title,
+        "subtitle": subtitle,
         "verdict": verdict_text(summary),
-        "detected": bool(breach and breach.get("detected")),
+        "verdict_kind": kind,
+        "headline": headline,
+        "facts": verdict_facts(summary) if breach else [],
         "fault_mode": summary.get("fault_mode"),
         "fault_mode_reason": summary.get("fault_mode_reason"),
-        "header": header,
         "key_numbers": key_numbers(summary),
-        "breach_rows": breach_rows,
-        "others": [(k, _flatten(v, k) if isinstance(v, Mapping) else [(k, _fmt(v))]) for k, v in others.items()],
+        "detector_name": detector.get("name"),
+        "detector_rows": detector_rows(detector) if detector else [],
+        "other_values": [(k, _fmt(v)) for k, v in others.items() if not (isinstance(v, Mapping) and v)],
+        "others": [(k, _flatten(v, k)) for k, v in others.items() if isinstance(v, Mapping) and v],
         "figures": figures,
-        "inputs": _flatten(dict(inputs or {})),
-        "calibration": _flatten(dict(summary.get("calibration") or {})),
+        "identity": identity,
+        "inputs": input_rows,
+        "has_calibration": "calibration" in summary,
+        "calibration": calibration_view(summary.get("calibration")),
         "notes": [str(n) for n in (summary.get("notes") or [])],
         "versions": _flatten(dict(versions or {})),
         "schema": summary.get("schema"),
-        "tables": {name: _preview(df) for name, df in (tables_preview or {}).items()},
+        "tables": {name: _preview(df, summary) for name, df in (tables_preview or {}).items()},
     }
     return _env().get_template("report.html").render(**ctx)

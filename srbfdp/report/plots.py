@@ -55,17 +55,28 @@ def _line(ax, t, y, scale: float, **kw):
     return ax.plot(xs, ys, **kw)
 
 
-def _active_span(ax, result: AnalysisResult):
+def _window(result: AnalysisResult) -> tuple[float, float] | None:
+    """(start, end) of the analysis window [s]: the active samples, else ignition to burnout."""
     rec = result.reconstruction
     active = np.asarray(rec.active, dtype=bool)
     t = np.asarray(rec.time, dtype=float)
     if active.shape == t.shape and active.any():
-        t0, t1 = float(t[active].min()), float(t[active].max())
-    elif result.ignition_s is not None and result.burnout_s is not None:
-        t0, t1 = float(result.ignition_s), float(result.burnout_s)
-    else:
-        return
-    ax.axvspan(t0, t1, color="tab:green", alpha=0.08, label="active window")
+        return float(t[active].min()), float(t[active].max())
+    if result.ignition_s is not None and result.burnout_s is not None:
+        return float(result.ignition_s), float(result.burnout_s)
+    return None
+
+
+def _active_span(ax, result: AnalysisResult):
+    span = _window(result)
+    if span is not None:
+        ax.axvspan(span[0], span[1], color="tab:green", alpha=0.08, label="analysis window")
+
+
+def _inside(t: np.ndarray, span: tuple[float, float] | None) -> np.ndarray:
+    if span is None:
+        return np.ones(t.shape, dtype=bool)
+    return (t >= span[0]) & (t <= span[1])
 
 
 def _finish(ax, title: str, ylabel: str):
@@ -79,11 +90,23 @@ def _finish(ax, title: str, ylabel: str):
 
 
 def pressure_figure(result: AnalysisResult) -> Figure:
-    """Measured chamber pressure against the nominal (no-hole) model, MPa with a psi axis."""
+    """Measured chamber pressure against the nominal (no-hole) model, MPa with a psi axis.
+
+    The model is drawn full only inside the analysis window, where it is compared with the data;
+    outside (ignition transient, tail-off) it is drawn faint.
+    """
     fig, (ax,) = new_figure()
     f, rec = result.firing, result.reconstruction
+    _active_span(ax, result)
     _line(ax, f.time, f.pressure, 1e-6, color="tab:blue", lw=1.0, label="measured")
-    _line(ax, rec.time, rec.pressure_model, 1e-6, color="tab:orange", lw=1.2, ls="--", label="nominal model")
+    t = np.asarray(rec.time, dtype=float)
+    pm = np.asarray(rec.pressure_model, dtype=float)
+    span = _window(result)
+    inside = _inside(t, span)
+    if span is not None:  # before and after the window apart: a NaN gap would be bridged
+        for part in (t < span[0], t > span[1]):
+            _line(ax, t, np.where(part, pm, np.nan), 1e-6, color="tab:orange", lw=0.8, ls=":", alpha=0.5)
+    _line(ax, t, np.where(inside, pm, np.nan), 1e-6, color="tab:orange", lw=1.2, ls="--", label="nominal model")
     _onset(ax, result)
     _secondary(ax, _MPA_TO_PSI, "pressure [psi]")
     _finish(ax, f"Chamber pressure: {_name(result)}", "pressure (absolute) [MPa]")
@@ -103,16 +126,30 @@ def _name(result: AnalysisResult) -> str:
 
 
 def hole_area_figure(result: AnalysisResult) -> Figure:
-    """Reconstructed hole area with its lo/hi band, mm^2 with an in^2 axis."""
+    """Reconstructed hole area with its lo/hi band, mm^2 with an in^2 axis.
+
+    The band is drawn inside the analysis window only (outside it the reconstruction has no
+    meaning); after the window the held last value is drawn dashed.
+    """
     fig, (ax,) = new_figure()
     rec = result.reconstruction
     t = np.asarray(rec.time, dtype=float)
     _active_span(ax, result)
-    lo, hi = np.asarray(rec.hole_area_lo, float), np.asarray(rec.hole_area_hi, float)
+    span = _window(result)
+    inside = _inside(t, span)
+    sh = np.asarray(rec.hole_area, float)
+    lo = np.where(inside, np.asarray(rec.hole_area_lo, float), np.nan)
+    hi = np.where(inside, np.asarray(rec.hole_area_hi, float), np.nan)
     idx = decimate_many(t, [lo, hi], N_OUT)
     if idx.size:
-        ax.fill_between(t[idx], lo[idx] * 1e6, hi[idx] * 1e6, color="tab:purple", alpha=0.25, lw=0, label="uncertainty band")
-    _line(ax, t, rec.hole_area, 1e6, color="tab:purple", lw=1.2, label="hole area $s_h$")
+        ax.fill_between(t[idx], lo[idx] * 1e6, hi[idx] * 1e6, color="tab:purple", alpha=0.25, lw=0,
+                        label="uncertainty band")
+    _line(ax, t, np.where(inside, sh, np.nan), 1e6, color="tab:purple", lw=1.2, label="hole area $s_h$")
+    if span is not None:
+        after = t >= span[1]
+        if after.sum() > 1 and np.isfinite(sh[after]).any():
+            _line(ax, t, np.where(after, sh, np.nan), 1e6, color="tab:purple", lw=1.0, ls="--", alpha=0.7,
+                  label="held after the window")
     ax.axhline(0.0, color="0.4", lw=0.6)
     _onset(ax, result)
     _secondary(ax, _MM2_TO_IN2, "hole area [in$^2$]")
@@ -124,10 +161,12 @@ def thrust_figure(result: AnalysisResult) -> Figure:
     """Measured thrust, nozzle and hole thrust and the load-cell model, kN with an lbf axis."""
     fig, (ax,) = new_figure()
     th = result.thrust
+    # measured wide and pale underneath, so the model drawn over it does not hide it
+    measured = dict(color="tab:blue", lw=2.6, alpha=0.45, label="measured", zorder=1)
     if th.measured is not None:
-        _line(ax, th.time, th.measured, 1e-3, color="tab:blue", lw=1.0, label="measured")
+        _line(ax, th.time, th.measured, 1e-3, **measured)
     elif result.firing.thrust is not None:
-        _line(ax, result.firing.time, result.firing.thrust, 1e-3, color="tab:blue", lw=1.0, label="measured")
+        _line(ax, result.firing.time, result.firing.thrust, 1e-3, **measured)
     _line(ax, th.time, th.nozzle, 1e-3, color="tab:orange", lw=1.1, label="nozzle $F_N$")
     _line(ax, th.time, th.hole, 1e-3, color="tab:red", lw=1.1, label="hole jet $F_h$")
     site = f", site {th.site}" if th.site else ""

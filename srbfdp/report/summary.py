@@ -42,6 +42,7 @@ UNITS = {
     "thrust": "N",
     "impulse": "N s",
     "site_confidence": "probability 0..1",
+    "max_hole_fraction_of_throat": "s_h / s_t at the time of the max, 0..1",
 }
 
 
@@ -98,6 +99,26 @@ def _finite_max(values) -> float | None:
     return float(arr.max()) if arr.size else None
 
 
+def _hole_fraction_of_throat(result: AnalysisResult) -> float | None:
+    """Max hole area over the nozzle throat area s_h / s_t at the time of the max [-] (display only)."""
+    rec, b = result.reconstruction, result.breach
+    t = np.asarray(rec.time, dtype=np.float64)
+    st = np.asarray(rec.nozzle_throat_area, dtype=np.float64)
+    area = b.max_hole_area_m2
+    if t.size == 0 or st.shape != t.shape or area is None or not np.isfinite(area):
+        return None
+    if b.time_of_max_s is not None and np.isfinite(b.time_of_max_s):
+        i = int(np.clip(np.searchsorted(t, float(b.time_of_max_s)), 0, t.size - 1))
+    else:
+        active = np.asarray(rec.active, dtype=bool)
+        hole = np.asarray(rec.hole_area, dtype=np.float64)
+        if active.shape != t.shape or not active.any():
+            return None
+        i = int(np.nanargmax(np.where(active & np.isfinite(hole), hole, -np.inf)))
+    throat = float(st[i])
+    return float(area) / throat if np.isfinite(throat) and throat > 0 else None
+
+
 def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> dict[str, Any]:
     """The ``summary.json`` dict of an analysis (CONTRACT.md, 'Report folder'). JSON-safe."""
     b = result.breach
@@ -131,6 +152,7 @@ def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> di
             "onset_s": b.onset_s,
             "max_hole_area_m2": b.max_hole_area_m2,
             "time_of_max_s": b.time_of_max_s,
+            "max_hole_fraction_of_throat": _hole_fraction_of_throat(result),
             "site": b.site,
             "site_confidence": b.site_confidence,
             "site_scores": dict(b.site_scores),
