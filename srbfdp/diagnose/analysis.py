@@ -198,7 +198,9 @@ def analyze_firing(
         notes.append("the record starts during the burn: the web burned before it is not known")
     return AnalysisResult(
         firing=firing, motor_name=motor.name, motor_source=motor.source, method=options.method,
-        reconstruction=replace(rec, hole_area=hole),
+        # outside the burn window the table states s_et = s_t + s_h with the reported (held) hole
+        reconstruction=replace(rec, hole_area=hole, effective_throat_area=np.where(
+            rec.active, rec.effective_throat_area, rec.nozzle_throat_area + hole)),
         thrust=thrust, breach=breach, fault_mode=fm.mode, fault_mode_reason=fm.reason,
         ignition_s=window.ignition, burnout_s=window.burnout, total_impulse_Ns=impulse,
         calibration=calib.as_dict(), notes=tuple(notes),
