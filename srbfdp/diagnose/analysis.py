@@ -15,6 +15,7 @@ from ..results import AnalysisResult, Breach, Firing, ThrustDecomposition
 from . import calibration as cal
 from . import faultmode, onset
 from . import reconstruct as rc
+from .._threads import one_blas_thread
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,7 @@ def check_ignition(firing: Firing, motor: Motor) -> None:
         )
 
 
+@one_blas_thread
 def analyze_firing(
     firing: Firing, motor: Motor, options: AnalyzeOptions = AnalyzeOptions(), *, nominal: list[Firing] | None = None,
 ) -> AnalysisResult:

@@ -64,6 +64,7 @@ from ..motor import Ablation, Motor
 from .bayes import (LinearDriftModel, _Stats, _chol_solve, _inv_spd, _stats, block_average_variance_factor,
                     decimate_for_inference, increments)
 from .track import burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
+from .._threads import one_blas_thread
 
 __all__ = ["FiringEvidence", "CalibrationPosterior", "calibrate_firings", "eq20_parameter_model",
            "PRIOR_STD", "WEB_SIGMA", "ABLATION_BASIS_SPEED"]
@@ -346,6 +347,7 @@ def _quasi_steady_level(t, p, motor, bw, terms, rate_scale):
     return mean, se, float(np.std(y) / mean), float(slope * (ts[-1] - ts[0]) / mean)
 
 
+@one_blas_thread
 def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
                       web_sigma: float | None = None, quasi_steady_only: bool = False) -> CalibrationPosterior:
     """Posterior of c*, a (and a c*), the nozzle ablation scale and D from nominal firings.

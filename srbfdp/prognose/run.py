@@ -23,6 +23,7 @@ from ..motor import Motor
 from ..results import AnalysisResult, Firing
 from . import growth, posterior as po, scoring
 from .forecast import Forecast, StartState, forecast
+from .._threads import one_blas_thread
 
 __all__ = ["MODELS", "Prediction", "PredictRun", "predict_firing", "run_predict", "prognosis_table",
            "PRE_ONSET_LOOKBACK_S", "TRUTH_HALF_WINDOW_S"]
@@ -159,6 +160,7 @@ def _candidates(motor: Motor, option: str, analysis: AnalysisResult, notes: list
     return True, growth.physical_models_for(motor, sites=sites)
 
 
+@one_blas_thread
 def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to: float | None = None,
                    horizon: float | None = None, model: str = "auto", samples: int = 1000, seed: int | None = 0,
                    compare: bool = True) -> Prediction:
