@@ -1,0 +1,199 @@
+"""A firing file (CSV or Parquet) to a table, and a column of it to float64 in SI.
+
+The CSV dialect (separator, decimal comma, comment lines, encoding) is sniffed from the head of
+the file; a file that is not a table of numbers under a header line is a
+:class:`~srbfdp.errors.FiringFileError`. :class:`_Table` keeps the frame with the file line of
+its first data row, so that every later error can name the line.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import FiringFileError
+from ..units import conversion
+from .columns import ROLE_DIMENSION
+
+CSV_SUFFIXES = {".csv", ".txt", ".dat", ".tsv"}
+PARQUET_SUFFIXES = {".parquet", ".pq"}
+
+_NUMBER = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*$")
+
+
+@dataclass
+class _Table:
+    frame: pd.DataFrame
+    source: str
+    first_line: int | None  # file line of the first data row (CSV), None for Parquet
+
+    def where(self, row: int) -> str:
+        """Human-readable location of 0-based data row ``row``."""
+        if self.first_line is None:
+            return f"row {row + 1}"
+        return f"data row {row + 1} (line {self.first_line + row} of the file)"
+
+
+def _kind(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix in PARQUET_SUFFIXES:
+        return "parquet"
+    if suffix in CSV_SUFFIXES:
+        return "csv"
+    with open(path, "rb") as fh:
+        return "parquet" if fh.read(4) == b"PAR1" else "csv"
+
+
+def _sniff_csv(path: Path, src: str) -> dict:
+    with open(path, "rb") as fh:
+        head = fh.read(1 << 16)
+    if not head.strip():
+        raise FiringFileError("the file is empty; expected a header line and data rows", source=src)
+    if head[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        encoding = "utf-16"
+        text = head.decode("utf-16", errors="replace")
+    else:
+        if b"\x00" in head:
+            raise FiringFileError(
+                "the file holds binary data, not CSV text (is it a Parquet file with a wrong "
+                "suffix, or corrupt?)",
+                source=src,
+            )
+        encoding = "utf-8-sig"
+        try:
+            text = head.decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            if exc.start < len(head) - 4:
+                encoding = "latin-1"
+            text = head.decode(encoding, errors="replace")
+    lines = text.splitlines()
+    skip = 0
+    while skip < len(lines) and (not lines[skip].strip() or lines[skip].lstrip().startswith("#")):
+        skip += 1
+    if skip >= len(lines):
+        raise FiringFileError(
+            "the file holds only comments or blank lines; expected a header line and data rows",
+            source=src,
+        )
+    header = lines[skip]
+    sample = [ln for ln in lines[skip + 1 : skip + 50] if ln.strip()]
+    counts = {sep: header.count(sep) for sep in ("\t", ";", ",")}
+    sep = max(counts, key=lambda s: counts[s])
+    if counts[sep] == 0:
+        width = len(header.split())
+        whitespace = width > 1 and sample and all(len(ln.split()) == width for ln in sample[:20])
+        sep = r"\s+" if whitespace else ","
+    decimal = "."
+    if sep != "," and any(re.search(r"\d,\d", ln) for ln in sample):
+        decimal = ","
+    return {"sep": sep, "decimal": decimal, "skiprows": skip, "encoding": encoding}
+
+
+def _read_csv(path: Path, src: str) -> _Table:
+    opts = _sniff_csv(path, src)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", pd.errors.DtypeWarning)  # mixed columns are checked below
+            frame = pd.read_csv(
+                path,
+                sep=opts["sep"],
+                decimal=opts["decimal"],
+                skiprows=opts["skiprows"],
+                encoding=opts["encoding"],
+                encoding_errors="replace",
+                engine="c",
+                skipinitialspace=True,
+            )
+    except pd.errors.EmptyDataError:
+        raise FiringFileError("the file is empty; expected a header line and data rows", source=src) from None
+    except (pd.errors.ParserError, ValueError, UnicodeError, OverflowError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FiringFileError(
+            f"cannot read the file as CSV ({msg}); check that every row has the same number "
+            f"of fields and that the file is not truncated or binary",
+            source=src,
+        ) from None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    return _Table(frame, src, first_line=opts["skiprows"] + 2)
+
+
+def _read_parquet(path: Path, src: str) -> _Table:
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FiringFileError(
+            f"not a readable Parquet file ({msg}); it may be truncated or not Parquet at all",
+            source=src,
+        ) from None
+    frame = frame.reset_index(drop=True)
+    frame.columns = [str(c).strip() for c in frame.columns]
+    return _Table(frame, src, first_line=None)
+
+
+def _read_table(path, what: str = "firing file") -> _Table:
+    path = Path(path)
+    src = str(path)
+    if not path.exists():
+        raise FiringFileError(f"{what} not found; check the path", source=src)
+    if path.is_dir():
+        raise FiringFileError(f"{what} is a folder, not a file", source=src)
+    if path.stat().st_size == 0:
+        raise FiringFileError("the file is empty; expected a header line and data rows", source=src)
+    table = _read_parquet(path, src) if _kind(path) == "parquet" else _read_csv(path, src)
+    names = list(table.frame.columns)
+    if names and all(_NUMBER.match(re.sub(r"\.\d+$", "", n)) for n in names):
+        raise FiringFileError(
+            f"the first line holds numbers ({', '.join(names[:3])}), not column names; add a "
+            "header line such as 'time_s,pressure_Pa,thrust_N'",
+            source=src,
+        )
+    if len(table.frame) == 0:
+        raise FiringFileError(
+            f"the file has only a header ({names}) and no data rows", source=src
+        )
+    return table
+
+
+def _numeric(table: _Table, col: str, *, time: bool = False) -> tuple[np.ndarray, str | None]:
+    """Column as float64 (NaN where empty); text cells are an error naming the row."""
+    s = table.frame[col]
+    if isinstance(s, pd.DataFrame):  # duplicate header
+        s = s.iloc[:, 0]
+    if time and pd.api.types.is_datetime64_any_dtype(s):
+        secs = (s - s.iloc[0]).dt.total_seconds().to_numpy(dtype=np.float64, na_value=np.nan)
+        return secs, "datetime (seconds from the first sample)"
+    if time and pd.api.types.is_timedelta64_dtype(s):
+        return s.dt.total_seconds().to_numpy(dtype=np.float64, na_value=np.nan), "timedelta"
+    if pd.api.types.is_bool_dtype(s):
+        raise FiringFileError(
+            f"holds true/false values, not numbers ({table.where(0)}: {s.iloc[0]!r})",
+            source=table.source,
+            field=col,
+        )
+    if pd.api.types.is_numeric_dtype(s):
+        return s.to_numpy(dtype=np.float64, na_value=np.nan), None
+    coerced = pd.to_numeric(s, errors="coerce")
+    bad = coerced.isna().to_numpy() & s.notna().to_numpy()
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise FiringFileError(
+            f"text {str(s.iloc[i])!r} in a numeric column at {table.where(i)} "
+            f"({int(bad.sum())} non-numeric cell(s) in this column); fix or delete them",
+            source=table.source,
+            field=col,
+        )
+    return coerced.to_numpy(dtype=np.float64, na_value=np.nan), None
+
+
+def _to_si(raw: np.ndarray, unit: str | None, role: str) -> np.ndarray:
+    """Values of a ``role`` column in ``unit`` to SI (``unit`` None: already SI)."""
+    if unit is None:
+        return raw
+    scale, offset = conversion(unit, ROLE_DIMENSION[role])
+    return raw * scale + offset if offset else raw * scale
