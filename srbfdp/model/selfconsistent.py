@@ -74,7 +74,8 @@ def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
         molten = np.flatnonzero(open_ & (t_s >= metal.melting_point))
         t_grow = float(t[molten[0]]) if molten.size else np.inf
         melt = t_grow
-    grow = t >= t_grow
+    # no hot gas once the chamber has blown down: the hole stops growing (as in the ODE's hold)
+    grow = (t >= t_grow) & (p > 1.005 * motor.ambient_pressure)
     if fault.erosion_rate is not None:
         speed = fault.erosion_rate * (np.maximum(p, 0.0) / p_ref) ** fault.erosion_exponent
     else:
