@@ -52,38 +52,31 @@ def _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust
     )
 
 
-def parse_time(value: str | None, option: str) -> float | None:
-    """``8``, ``8s``, ``8 s``, ``250ms`` -> seconds (CONTRACT.md)."""
+def _parse_quantity(value: str | None, dimension: str, option: str) -> float | None:
+    """A number (SI) or a string with a unit (``250ms``, ``2 in``, ``4mm/s``) in SI, for an option."""
     if value is None:
         return None
     from .units import to_si
 
     try:
-        return to_si(value if not _is_number(value) else float(value), "time", what=option)
+        return to_si(value if not _is_number(value) else float(value), dimension, what=option)
     except SrbfdpError as exc:
         raise OptionError(exc.message.split(": ", 1)[-1], field=option) from None
+
+
+def parse_time(value: str | None, option: str) -> float | None:
+    """``8``, ``8s``, ``8 s``, ``250ms`` -> seconds (CONTRACT.md)."""
+    return _parse_quantity(value, "time", option)
 
 
 def parse_length(value: str | None, option: str) -> float | None:
-    if value is None:
-        return None
-    from .units import to_si
-
-    try:
-        return to_si(value if not _is_number(value) else float(value), "length", what=option)
-    except SrbfdpError as exc:
-        raise OptionError(exc.message.split(": ", 1)[-1], field=option) from None
+    """``0.5mm``, ``2 in`` -> metres."""
+    return _parse_quantity(value, "length", option)
 
 
 def parse_speed(value: str | None, option: str) -> float | None:
-    if value is None:
-        return None
-    from .units import to_si
-
-    try:
-        return to_si(value if not _is_number(value) else float(value), "speed", what=option)
-    except SrbfdpError as exc:
-        raise OptionError(exc.message.split(": ", 1)[-1], field=option) from None
+    """``4mm/s``, ``0.16 in/s`` -> m/s."""
+    return _parse_quantity(value, "speed", option)
 
 
 def _is_number(s: str) -> bool:

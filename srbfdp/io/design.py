@@ -302,10 +302,7 @@ def load_design(path) -> m.Motor:
         return load_ric(path)
     if suffix not in (".yaml", ".yml"):
         raise DesignError(f"unknown design file type {path.suffix!r}; expected .yaml, .yml or .ric", source=str(path))
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DesignError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError(f"cannot read the file: {exc}", source=str(path)) from None
+    from .design_yaml import read_design_text
+
+    text = read_design_text(path)
     return parse_design(read_yaml(text, source=str(path)), source=str(path))

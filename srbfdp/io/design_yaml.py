@@ -51,3 +51,18 @@ def read_yaml(text: str, *, source: str = "", loader=DesignLoader) -> dict:
             source=source,
         )
     return data
+
+
+def read_design_text(path) -> str:
+    """The text of a design file, or a DesignError that names it."""
+    from pathlib import Path
+
+    from ..errors import DesignError
+
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DesignError("file not found", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignError(f"cannot read the file: {exc}", source=str(path)) from None

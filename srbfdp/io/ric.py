@@ -215,10 +215,7 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
 def load_ric(path) -> m.Motor:
     """Read an openMotor ``.ric`` file into a Motor (tolerates its ``!!python/...`` tags)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DesignError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError(f"cannot read the file: {exc}", source=str(path)) from None
+    from .design_yaml import read_design_text
+
+    text = read_design_text(path)
     return parse_ric(read_yaml(text, source=str(path), loader=RicLoader), source=str(path))
