@@ -226,3 +226,25 @@ def test_cli_analyze_psi_lbf_firing_in_ms(tmp_path):
     assert main(["analyze", str(f), "--out", str(tmp_path / "r")]) == 0
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["breach"]["detected"] and s["breach"]["site"] == "side_wall"
+
+
+def test_nozzle_blocking_is_a_nozzle_anomaly(motor):
+    """A throat that shrinks (slag, a lodged piece) raises the pressure like a burn-area excess;
+    the load cell shows the throat itself changed."""
+    design = motor.with_changes(nozzle=dataclasses.replace(motor.nozzle, ablation=Ablation(v_ref=0.0)))
+    truth = motor.with_changes(nozzle=dataclasses.replace(motor.nozzle, ablation=Ablation(v_ref=-1.0e-4)))
+    sim = simulate(truth, rate=1000)
+    assert sim.throat_area[-1] / sim.throat_area[0] < 0.9
+    res = analyze_firing(measured(sim), design)
+    assert res.fault_mode == "nozzle_anomaly", res.fault_mode_reason
+    assert not res.breach.detected
+
+
+def test_grain_crack_is_a_burn_area_anomaly(motor):
+    """12 % more burning area from 30 % of the web on (a crack): more gas than f(R), throat unchanged."""
+    g = motor.grain
+    x = g.web / g.web_thickness
+    truth = motor.with_changes(grain=dataclasses.replace(g, area=g.area * (1 + 0.12 * np.clip((x - 0.3) / 0.3, 0, 1))))
+    res = analyze_firing(measured(simulate(truth, rate=1000)), motor)
+    assert res.fault_mode == "burn_area_anomaly", res.fault_mode_reason
+    assert not res.breach.detected
