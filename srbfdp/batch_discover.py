@@ -1,0 +1,157 @@
+"""Discovery for ``srbfdp batch``: the firings under a folder, their designs and report folder names.
+
+:func:`discover` walks a folder for firings (``.csv``, ``.parquet``), pairs each with its
+beside-design (:func:`srbfdp.pipeline.beside_design`) and gives each a report folder name that
+cannot collide (:func:`report_names`); report folders, truth files and designs are not taken
+for firings.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import DesignError, OptionError
+
+__all__ = ["FIRING_SUFFIXES", "Task", "discover", "report_names"]
+
+FIRING_SUFFIXES = (".csv", ".parquet")
+#: stems of the files a report folder holds; never firings
+NOT_FIRING_STEMS = frozenset({"batch_summary", "hole_area", "thrust", "prognosis", "track", "summary"})
+#: folders that are report folders by name
+REPORT_DIR_NAMES = frozenset({"reports"})
+#: a folder holding one of these is a report folder (its whole subtree is skipped)
+REPORT_MARKERS = ("summary.json", "batch_summary.json")
+
+
+# ---- discovery -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Task:
+    """One firing found by :func:`discover`.
+
+    ``rel`` is its path relative to the batch folder (POSIX), ``name`` its report folder name
+    under ``--out``; ``design`` is None when no design sits beside it, and ``design_error``
+    then says why (the row becomes an error, not a guess).
+    """
+
+    path: Path
+    rel: str
+    name: str
+    design: Path | None
+    design_error: str | None = None
+
+
+def _is_firing_name(name: str) -> bool:
+    low = name.lower()
+    if name.startswith("."):
+        return False
+    suffix = os.path.splitext(low)[1]
+    if suffix not in FIRING_SUFFIXES:
+        return False
+    stem = low[: -len(suffix)]
+    if stem.endswith(".truth") or stem in NOT_FIRING_STEMS:
+        return False
+    return True
+
+
+def _same(a: Path, b: Path | None) -> bool:
+    if b is None:
+        return False
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return a.resolve() == b.resolve()
+
+
+def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
+    """Every firing under ``root`` (recursively), paired with its beside-design, sorted by path.
+
+    Skipped: hidden files and folders, ``*.truth.csv``/``.parquet``, files named like report
+    tables (``batch_summary.*``, ``hole_area.*``, ``thrust.*``, ``prognosis.*``, ``track.*``),
+    designs (anything not ``.csv``/``.parquet``), and everything inside a report folder: the
+    ``out`` folder, a folder named ``reports``, or a folder (below ``root``) that holds
+    ``summary.json`` or ``batch_summary.json``.
+
+    Parameters
+    ----------
+    root : path
+        The batch folder.
+    out : path, optional
+        The batch's output folder; when it lies inside ``root`` it is not searched.
+
+    Raises
+    ------
+    OptionError
+        ``root`` is not a folder.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        what = "does not exist" if not root.exists() else "is not a folder"
+        raise OptionError(f"{what}; give the folder that holds the firings", source=str(root), field="DIR")
+    out_p = Path(out) if out is not None else None
+    out_exists = out_p is not None and out_p.is_dir()
+    found: list[tuple[Path, str]] = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        here = Path(dirpath)
+        if here != root and (
+            (out_exists and _same(here, out_p)) or any(m in filenames for m in REPORT_MARKERS)
+        ):
+            dirnames[:] = []
+            continue
+        dirnames[:] = sorted(
+            d for d in dirnames if not d.startswith(".") and d.lower() not in REPORT_DIR_NAMES
+        )
+        for fn in sorted(filenames):
+            if _is_firing_name(fn) and (here / fn).is_file():
+                p = here / fn
+                found.append((p, p.relative_to(root).as_posix()))
+    found.sort(key=lambda t: t[1])
+    names = report_names([rel for _, rel in found])
+    from .pipeline import beside_design
+
+    tasks = []
+    for (p, rel), name in zip(found, names):
+        try:
+            design, err = beside_design(p), None
+        except DesignError as exc:
+            design, err = None, exc.one_line()
+        tasks.append(Task(path=p, rel=rel, name=name, design=design, design_error=err))
+    return tasks
+
+
+def report_names(rels: Iterable[str]) -> list[str]:
+    """Report folder names for firings given by their relative POSIX paths; never two alike.
+
+    ``a/b/firing.csv`` -> ``a__b__firing``. Where two names would be equal (compared without
+    case, for case-insensitive file systems), the members of that group get the file suffix
+    (``a__b__firing_csv``, ``a__b__firing_parquet``), and where that is not enough, a short hash
+    of the relative path (``a__b__firing-1f2e3d4c``).
+    """
+    rels = list(rels)
+
+    def base(rel: str) -> str:
+        parts = rel.split("/")
+        stem, _ = os.path.splitext(parts[-1])
+        return "__".join([*parts[:-1], stem])
+
+    def with_suffix(rel: str) -> str:
+        return base(rel) + "_" + os.path.splitext(rel)[1].lstrip(".").lower()
+
+    def with_hash(rel: str) -> str:
+        return base(rel) + "-" + hashlib.sha1(rel.encode()).hexdigest()[:8]
+
+    names = [base(r) for r in rels]
+    for fix in (with_suffix, with_hash):
+        groups: dict[str, list[int]] = {}
+        for i, n in enumerate(names):
+            groups.setdefault(n.casefold(), []).append(i)
+        clash = [i for g in groups.values() if len(g) > 1 for i in g]
+        if not clash:
+            break
+        for i in clash:
+            names[i] = fix(rels[i])
+    assert len({n.casefold() for n in names}) == len(names), "report names must be unique"
+    return names
