@@ -360,7 +360,7 @@ RIC_STAR = """data:
   config: {ambPressure: 101325.0, mapDim: 750}
   grains:
   - properties: {coreDiameter: 0.03, diameter: 0.09, inhibitedEnds: Neither, length: 0.1}
-    type: Star Grain
+    type: Custom Grain
   nozzle: {convAngle: 45.0, divAngle: 15.0, efficiency: 0.88, exit: 0.05, throat: 0.02, throatLength: 0}
   propellant:
     density: 1800.0
@@ -376,10 +376,10 @@ def test_ric_unsupported_grain_type(capsys, work, copy_firing):
     ric = work / "star.ric"
     ric.write_text(RIC_STAR)
     rc, _, err = run(capsys, "validate", ric)
-    assert_one_line_error(rc, err, "star.ric", "'Star Grain'", "not supported")
+    assert_one_line_error(rc, err, "star.ric", "'Custom Grain'", "not supported")
     firing = copy_firing("firing.csv")
     rc, _, err = run(capsys, "analyze", firing, "--motor", ric)
-    assert_one_line_error(rc, err, "star.ric", "'Star Grain'")
+    assert_one_line_error(rc, err, "star.ric", "'Custom Grain'")
     assert_nothing_written(work)
 
 

@@ -10,6 +10,7 @@ import yaml
 from srbfdp.errors import DesignError
 from srbfdp.io.design import load_design, quasi_steady_pressure
 from srbfdp.io.ric import RicLoader, load_ric
+from srbfdp.physics import grain as g
 
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / "openmotor_real"
 
@@ -77,11 +78,93 @@ def test_synthetic_ric(tmp_path):
 
 def test_unsupported_grain_type(tmp_path):
     p = tmp_path / "m.ric"
-    p.write_text(RIC.replace("type: BATES\n  - properties: {coreDiameter: 0.04", "type: Star Grain\n  - properties: {coreDiameter: 0.04", 1))
+    p.write_text(RIC.replace("type: BATES\n  - properties: {coreDiameter: 0.04", "type: Custom Grain\n  - properties: {coreDiameter: 0.04", 1))
     with pytest.raises(DesignError) as info:
         load_ric(p)
     msg = str(info.value)
-    assert "grain 1: type 'Star Grain' is not supported yet; supported: BATES" in msg and "m.ric" in msg, msg
+    assert "grain 1: type 'Custom Grain' (a DXF core) is not supported yet; supported: BATES, Finocyl, Star Grain" in msg, msg
+    assert "m.ric" in msg, msg
+
+
+def _ric_with(grains: str) -> str:
+    """RIC above with its grains replaced (each '- properties: {...}\n    type: ...')."""
+    head, rest = RIC.split("  grains:\n")
+    tail = rest[rest.index("  nozzle:") :]
+    return head.replace("mapDim: 750", "mapDim: 400") + "  grains:\n" + grains + tail
+
+
+# each type as openMotor writes it (lengths in m), and its initial port area from plane geometry [m2]
+_W, _S = 0.01, -0.005
+_XE = math.sqrt(0.045**2 - (_W / 2) ** 2)
+_E = 0.01 / 0.045
+GRAINS = {
+    "Star Grain": ("{diameter: 0.09, inhibitedEnds: Neither, length: 0.1, numPoints: 5, pointLength: 0.025, pointWidth: 0.012}", None),
+    "X Core": ("{diameter: 0.09, inhibitedEnds: Neither, length: 0.1, slotLength: 0.025, slotWidth: 0.006}", 4 * 0.025 * 0.006 - 0.006**2),
+    "C Grain": (
+        f"{{diameter: 0.09, inhibitedEnds: Top, length: 0.1, slotOffset: {_S}, slotWidth: {_W}}}",
+        (_W / 2) * _XE + 0.045**2 * math.asin(_W / 0.09) - _S * _W,
+    ),
+    "D Grain": ("{diameter: 0.09, inhibitedEnds: Neither, length: 0.1, slotOffset: 0.01}", 0.045**2 * (math.acos(_E) - _E * math.sqrt(1 - _E**2))),
+    "Moon Burner": ("{coreDiameter: 0.03, coreOffset: 0.01, diameter: 0.09, inhibitedEnds: Neither, length: 0.1}", math.pi / 4 * 0.03**2),
+    "Rod and Tube": (
+        "{coreDiameter: 0.04, diameter: 0.09, inhibitedEnds: Neither, length: 0.1, rodDiameter: 0.02, supportDiameter: 0.005}",
+        math.pi / 4 * (0.04**2 - 0.02**2),
+    ),
+    "Conical": (
+        "{aftCoreDiameter: 0.04, diameter: 0.09, forwardCoreDiameter: 0.02, inhibitedEnds: Neither, length: 0.1}",
+        math.pi / 12 * (0.02**2 + 0.02 * 0.04 + 0.04**2),  # frustum volume / L
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", list(GRAINS))
+def test_each_grain_type_loads(tmp_path, kind):
+    props, a_port = GRAINS[kind]
+    p = tmp_path / "g.ric"
+    p.write_text(_ric_with(f"  - properties: {props}\n    type: {kind}\n"))
+    mo = load_design(p)
+    gr = mo.grain
+    assert kind in gr.description, gr.description
+    if a_port is not None:
+        assert gr.initial_free_volume == pytest.approx(a_port * 0.1, rel=0.005), f"{kind}: expected V0 {a_port * 0.1:.6g}"
+    want = np.pi / 4 * 0.09**2 * 0.1 - gr.initial_free_volume
+    got = gr.propellant_volume
+    # Rod and Tube: the inert support is not propellant
+    if kind == "Rod and Tube":
+        want -= np.pi / 4 * 0.005**2 * 0.1
+    assert got == pytest.approx(want, rel=0.01), f"{kind}: expected propellant {want:.6g} m3, got {got:.6g}"
+    assert np.all(gr.area >= 0) and gr.area[0] > 0
+
+
+def test_mixed_motor_combines(tmp_path):
+    grains = (
+        "  - properties: {diameter: 0.09, length: 0.05}\n    type: End Burner\n"
+        f"  - properties: {GRAINS['Star Grain'][0]}\n    type: Star Grain\n"
+        f"  - properties: {GRAINS['Rod and Tube'][0]}\n    type: Rod and Tube\n"
+        "  - properties: {coreDiameter: 0.03, diameter: 0.09, inhibitedEnds: Neither, length: 0.1}\n    type: BATES\n"
+    )
+    p = tmp_path / "mix.ric"
+    p.write_text(_ric_with(grains))
+    mo = load_design(p)
+    gr = mo.grain
+    # the end burner's web (its length, 0.05 m) is the longest; the others burn out before
+    assert gr.web_thickness == pytest.approx(0.05, rel=1e-9)
+    R = np.array([0.0, 0.004, 0.012, 0.02, 0.027, 0.031, 0.045])
+    end = np.pi / 4 * 0.09**2
+    sw, sa, _ = g.star_curve(0.09, 0.1, 5, 0.025, 0.012, map_dim=400)
+    tube = g.rod_tube_burn_area(R, 0.09, 0.04, 0.02, 0.1, 0.005)
+    want = end + np.where(R > sw[-1], 0.0, np.interp(R, sw, sa)) + tube + bates(R, 0.09, 0.03, 0.1, 2)
+    np.testing.assert_allclose(gr.burn_area(R), want, rtol=2e-3, err_msg=f"expected the sum of the four grains {want}")
+    assert gr.burn_area(0.045) == pytest.approx(end, rel=1e-9), "expected the end face alone at R = 45 mm"
+    prop = np.pi / 4 * 0.09**2 * (0.05 + 0.1 * 3) - gr.initial_free_volume - np.pi / 4 * 0.005**2 * 0.1
+    assert gr.propellant_volume == pytest.approx(prop, rel=0.01), f"expected {prop:.6g} m3, got {gr.propellant_volume:.6g}"
+
+
+def test_end_burner_alone_is_refused(tmp_path):
+    p = tmp_path / "eb.ric"
+    p.write_text(_ric_with("  - properties: {diameter: 0.09, length: 0.2}\n    type: End Burner\n"))
+    with pytest.raises(DesignError, match="no free volume at ignition"):
+        load_ric(p)
 
 
 def test_not_a_motor(tmp_path):
@@ -132,3 +215,10 @@ def test_n2950_finocyl_burn_time():
     tb = burn_time_estimate(mo)
     # openMotor 0.4.0 regression: 3.81 s; the measured firing: 3.75 s
     assert 3.5 < tb < 4.1, f"expected about 3.8 s, got {tb:.2f} s"
+
+
+def test_missing_grain_property_names_the_grain(tmp_path):
+    p = tmp_path / "m.ric"
+    p.write_text(_ric_with("  - properties: {coreDiameter: 0.03, diameter: 0.09, inhibitedEnds: Neither, length: 0.1}\n    type: Star Grain\n"))
+    with pytest.raises(DesignError, match=r"grain 1 \(Star Grain\): missing 'numPoints'"):
+        load_ric(p)

@@ -2,9 +2,28 @@
 
 What openMotor stores and how it is read:
 
-- ``data.grains``: in order, each ``{type, properties}``; BATES and Finocyl are understood.
-  Each grain burns out on its own; the motor's S_b(R) is the sum on a common web grid and its
-  web the largest grain web (:func:`srbfdp.physics.grain.combine_curves`).
+- ``data.grains``: in order, each ``{type, properties}``. Understood (openMotor's names and
+  property keys, all lengths in m):
+
+  ============  ==========================================================================
+  BATES         coreDiameter
+  Finocyl       coreDiameter, numFins, finWidth, finLength
+  Star Grain    numPoints, pointLength, pointWidth
+  X Core        slotWidth, slotLength
+  C Grain       slotWidth, slotOffset
+  D Grain       slotOffset
+  Moon Burner   coreDiameter, coreOffset
+  Rod and Tube  coreDiameter, rodDiameter, supportDiameter
+  Conical       forwardCoreDiameter, aftCoreDiameter (exact 3-D regression, analytic)
+  End Burner    (diameter and length only; burns on one face, no port)
+  ============  ==========================================================================
+
+  plus ``diameter``, ``length`` and (all but End Burner) ``inhibitedEnds``. Custom Grain (a
+  DXF core) and other types are refused with a DesignError. Each grain burns out on its own;
+  the motor's S_b(R) is the sum on a common web grid and its web the largest grain web
+  (:func:`srbfdp.physics.grain.combine_curves`). A motor of end burners only has no free volume
+  at ignition, which the chamber model cannot start from: refused (write a YAML design with
+  ``initial_free_volume``).
 - Free volume: the sum of the grains' port volumes. openMotor assumes no gap between grains
   and no free volume fore or aft of the grain stack, so neither do we.
 - ``data.nozzle``: ``throat`` and ``exit`` are DIAMETERS [m]; ``efficiency`` is the thrust
@@ -37,7 +56,8 @@ _GENERIC_STEMS = {"motor", "flight", "design", "ric"}
 #: openMotor inhibitedEnds spellings (new: strings; old files: 0..3).
 _INHIBITED = {"neither": "neither", "top": "top", "bottom": "bottom", "both": "both", 0: "neither", 1: "top", 2: "bottom", 3: "both"}
 
-SUPPORTED_GRAINS = ("BATES", "Finocyl")
+SUPPORTED_GRAINS = ("BATES", "Finocyl", "Star Grain", "X Core", "C Grain", "D Grain", "Moon Burner", "Rod and Tube",
+                    "Conical", "End Burner")
 
 
 class RicLoader(DesignLoader):
@@ -75,34 +95,103 @@ def _grain_curve(i: int, grain: dict, *, source):
     kind = grain.get("type")
     props = grain.get("properties") or {}
     if kind not in SUPPORTED_GRAINS:
+        hint = " (a DXF core)" if kind == "Custom Grain" else ""
         raise DesignError(
-            f"grain {i + 1}: type {kind!r} is not supported yet; supported: {', '.join(SUPPORTED_GRAINS)}",
+            f"grain {i + 1}: type {kind!r}{hint} is not supported yet; supported: {', '.join(SUPPORTED_GRAINS)}",
             source=source,
             field=field + ".type",
         )
     pf = field + ".properties"
-    D = _num(props, "diameter", source=source, field=pf)
-    dc = _num(props, "coreDiameter", source=source, field=pf)
-    L = _num(props, "length", source=source, field=pf)
+
+    def num(key, positive=True, default=None):
+        if key not in props:
+            if default is not None:
+                return float(default)
+            raise DesignError(f"grain {i + 1} ({kind}): missing {key!r}", source=source, field=pf)
+        return _num(props, key, source=source, field=pf, positive=positive)
+
+    def smaller(key, value, than, what):
+        if not value < than:
+            raise DesignError(f"{key} ({value:g} m) must be smaller than {what} ({than:g} m)", source=source, field=f"{pf}.{key}")
+
+    D = num("diameter")
+    L = num("length")
+    mm = lambda v: f"{v * 1e3:.1f}"  # noqa: E731
+    if kind == "End Burner":
+        web, area, v0 = g.end_burner_curve(D, L)
+        return web, area, v0, f"End Burner D {mm(D)} mm L {mm(L)} mm", lambda R: g.end_burner_burn_area(R, D, L)
     inh_raw = props.get("inhibitedEnds", "Neither")
     inh = _INHIBITED.get(inh_raw.lower() if isinstance(inh_raw, str) else inh_raw)
     if inh is None:
         raise DesignError(f"inhibitedEnds {inh_raw!r} is not Neither, Top, Bottom or Both", source=source, field=pf + ".inhibitedEnds")
-    if dc >= D:
-        raise DesignError(f"coreDiameter ({dc:g} m) must be smaller than diameter ({D:g} m)", source=source, field=pf + ".coreDiameter")
+    map_dim = int(props.get("mapDim", g.MAP_DIM_DEFAULT))
+    head = f"{kind} D {mm(D)} mm L {mm(L)} mm"
+    exact = None
+    if kind in ("BATES", "Finocyl", "Moon Burner", "Rod and Tube"):
+        dc = num("coreDiameter")
+        smaller("coreDiameter", dc, D, "diameter")
     if kind == "BATES":
         web, area = g.bates_curve(D, dc, L, 1, inh)
         v0 = g.bates_free_volume(dc, L, 1)
-        desc = f"BATES D {D * 1e3:.1f} mm core {dc * 1e3:.1f} mm L {L * 1e3:.1f} mm"
+        desc = f"BATES D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm"
         exact = lambda R: g.bates_burn_area(R, D, dc, L, 1, inh)  # noqa: E731
-    else:
+    elif kind == "Finocyl":
         nf = int(props.get("numFins", 0))
-        fw = _num(props, "finWidth", source=source, field=pf, positive=nf > 0)
-        fl = _num(props, "finLength", source=source, field=pf, positive=nf > 0)
-        map_dim = int(props.get("mapDim", g.MAP_DIM_DEFAULT))
+        fw = num("finWidth", positive=nf > 0)
+        fl = num("finLength", positive=nf > 0)
         web, area, v0 = g.finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim)
-        exact = None
-        desc = f"Finocyl D {D * 1e3:.1f} mm core {dc * 1e3:.1f} mm L {L * 1e3:.1f} mm {nf} fins {fw * 1e3:.1f} x {fl * 1e3:.1f} mm"
+        desc = f"Finocyl D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm {nf} fins {mm(fw)} x {mm(fl)} mm"
+    elif kind == "Star Grain":
+        n = int(num("numPoints"))
+        if n < 1:
+            raise DesignError(f"numPoints must be >= 1, got {props['numPoints']!r}", source=source, field=pf + ".numPoints")
+        pl, pw = num("pointLength"), num("pointWidth")
+        web, area, v0 = g.star_curve(D, L, n, pl, pw, 1, inh, map_dim=map_dim)
+        desc = f"{head} {n} points {mm(pl)} mm long, {mm(pw)} mm wide"
+    elif kind == "X Core":
+        sw, sl = num("slotWidth"), num("slotLength")
+        smaller("slotWidth", sw, D, "diameter")
+        web, area, v0 = g.x_core_curve(D, L, sw, sl, 1, inh, map_dim=map_dim)
+        desc = f"{head} slots {mm(sw)} x {mm(sl)} mm"
+    elif kind == "C Grain":
+        sw = num("slotWidth")
+        so = num("slotOffset", positive=False, default=0.0)
+        smaller("slotWidth", sw, D, "diameter")
+        smaller("slotOffset", abs(so), D / 2, "the grain radius")
+        web, area, v0 = g.c_grain_curve(D, L, sw, so, 1, inh, map_dim=map_dim)
+        desc = f"{head} slot {mm(sw)} mm wide, offset {mm(so)} mm"
+    elif kind == "D Grain":
+        so = num("slotOffset", positive=False, default=0.0)
+        smaller("slotOffset", abs(so), D / 2, "the grain radius")
+        web, area, v0 = g.d_grain_curve(D, L, so, 1, inh, map_dim=map_dim)
+        desc = f"{head} flat at {mm(so)} mm"
+    elif kind == "Moon Burner":
+        off = num("coreOffset", positive=False, default=0.0)
+        if off < 0:
+            raise DesignError(f"coreOffset must be >= 0, got {off:g}", source=source, field=pf + ".coreOffset")
+        web, area, v0 = g.moon_burner_curve(D, L, dc, off, 1, inh, map_dim=map_dim)
+        desc = f"{head} core {mm(dc)} mm offset {mm(off)} mm"
+    elif kind == "Rod and Tube":
+        dr = num("rodDiameter")
+        ds = num("supportDiameter", positive=False, default=0.0)
+        smaller("rodDiameter", dr, dc, "coreDiameter")
+        if not 0 <= ds < dr:
+            raise DesignError(f"supportDiameter ({ds:g} m) must lie in [0, rodDiameter)", source=source, field=pf + ".supportDiameter")
+        web, area, v0 = g.rod_tube_curve(D, dc, dr, L, ds, 1, inh)
+        desc = f"{head} core {mm(dc)} mm rod {mm(dr)} mm support {mm(ds)} mm"
+        exact = lambda R: g.rod_tube_burn_area(R, D, dc, dr, L, ds, 1, inh)  # noqa: E731
+    else:  # Conical
+        df = num("forwardCoreDiameter", positive=False)
+        da = num("aftCoreDiameter", positive=False)
+        for key, v in (("forwardCoreDiameter", df), ("aftCoreDiameter", da)):
+            if v < 0:
+                raise DesignError(f"{key} must be >= 0, got {v:g}", source=source, field=f"{pf}.{key}")
+            smaller(key, v, D, "diameter")
+        if df == da == 0:
+            raise DesignError("a conical core needs a core diameter > 0 at one end at least", source=source, field=pf)
+        web, area, v0 = g.conical_curve(D, df, da, L, inh)
+        desc = f"{head} core {mm(df)} to {mm(da)} mm"
+        exact = lambda R: g.conical_burn_area(R, D, df, da, L, inh)  # noqa: E731
     return web, area, v0, desc, exact
 
 
@@ -132,6 +221,13 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
         exact.append(f)
         v0 += v
         descs.append(desc)
+    if not v0 > 0:
+        raise DesignError(
+            "the motor has no free volume at ignition (end burners only; openMotor assumes no gap), "
+            "which the chamber model cannot start from: write a YAML design with grain.initial_free_volume",
+            source=src,
+            field="data.grains",
+        )
     web, area = g.combine_curves(curves, functions=exact) if len(curves) > 1 else curves[0]
     grain = m.Grain(
         web=np.asarray(web, float),
