@@ -1,29 +1,20 @@
-# Default analysis options for `srbfdp analyze` / `predict` (read by the pipeline).
-# Plain numbers are SI; strings with units ("50 ms") are accepted where a time is meant.
-# Every value here can be overridden on the command line; a report records what was used.
+# Analysis options of `srbfdp analyze`, as built in. Pass a copy with `--options FILE` to keep a
+# campaign's settings with its data; options given on the command line win over the file.
+# Plain numbers are SI; times accept units ("2.5 s", "250 ms").
 
-# Effective-throat reconstruction (Algorithm C, MODEL.md step 4):
-#   quasi-steady: s_et = a rho_p c* S_b / p^(1-n)  (the paper)
-#   dynamic:      adds the storage term (V/(kappa R_g T0)) dp/dt
+# Algorithm C variant (MODEL.md, Algorithm C step 4):
+#   quasi-steady: s_et = c* rho_p S_b r_b / p                      (the paper)
+#   dynamic:      s_et = c* [(rho_p - rho) S_b r_b - V/(kappa R_g T0) dp/dt] / p
+# The dp/dt window follows the chamber time constant and the sampling step (not a setting).
 method: dynamic
-storage_exponent: gamma        # kappa in the storage term: gamma (adiabatic) or 1 (isothermal)
-derivative:
-  filter: savgol               # smoothing differentiator for dp/dt
-  window: 50 ms                # Savitzky-Golay window
-  order: 3                     # polynomial order
+storage_coefficient: gamma     # kappa: gamma (adiabatic, as Eq. 20) or a number between 1 and gamma
 
-# Breach detection on the hole area s_h = s_et - s_t, normalised by the nominal band
+# Nominal window of the firing's own start for the flow calibration; null = the first 15 % of
+# the burn after the ignition transient. (--calibrate-on uses sister firings instead.)
+calibrate_until: null
+web_calibration: true          # scale the burn rate so the web burned equals the design web
+
+# One-sided CUSUM on the hole area in units of the nominal throat area (diagnose/onset.py)
 detector:
-  threshold_sigma: 4.0         # hole area must exceed this many one-sigma of the nominal band
-  min_duration: 50 ms          # ... for at least this long to count as a breach onset
-  ignore_after_ignition: 0.2 s # start-up transient not used for detection
-  ignore_before_burnout: 0.2 s # tail-off not used for detection
-
-# Ignition and burnout found on the pressure trace, as fractions of its peak
-ignition_fraction: 0.05
-burnout_fraction: 0.05
-
-# Prognosis (predict)
-prognosis:
-  model: auto                  # auto | polynomial | disk_edge | circular
-  samples: 500                 # posterior-predictive samples
+  min_breach_fraction_of_throat: 0.02   # delta: the smallest breach of interest
+  threshold_sigma: 10.0                 # alarm threshold in block-noise sigmas

@@ -109,9 +109,10 @@ def run_batch(
     executor: str = "local",
     scheduler: str | None = None,
     force: bool = False,
-    method: str = "dynamic",
+    method: str | None = None,
     calibrate_until: float | None = None,
     reader: Any = None,
+    options_path: str | Path | None = None,
     on_start: Callable[[list[Task]], None] | None = None,
     on_row: Callable[[Row], None] | None = None,
 ) -> BatchRun:
@@ -133,8 +134,9 @@ def run_batch(
         same paths (a shared file system) and have srbfdp installed.
     force : bool
         Analyse again even when a firing's inputs did not change.
-    method, calibrate_until, reader
-        As for :func:`srbfdp.pipeline.analyze`; the same for every firing.
+    method, calibrate_until, reader, options_path
+        As for :func:`srbfdp.pipeline.analyze`; the same for every firing (the options file's
+        text enters every firing's input hash).
     on_start, on_row : callable, optional
         Called with the task list before the work, and with each row as it completes.
 
@@ -152,7 +154,7 @@ def run_batch(
     n_procs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if n_procs < 1:
         raise OptionError(f"must be at least 1, got {jobs}", field="--jobs")
-    if method not in ("dynamic", "quasi-steady"):
+    if method is not None and method not in ("dynamic", "quasi-steady"):
         raise OptionError(f"unknown method {method!r}; use dynamic or quasi-steady", field="--method")
     if executor == "dask":
         _dask()  # fail before any work when the extra is missing
@@ -162,6 +164,12 @@ def run_batch(
         "calibrate_until": calibrate_until,
         "reader": reader.as_dict() if hasattr(reader, "as_dict") else dict(reader or {}),
     }
+    if options_path is not None:
+        from .io.options import load_analysis_options
+
+        load_analysis_options(options_path)  # a bad file stops the batch before any work
+        options["options_path"] = str(Path(options_path).resolve())
+        options["options_text"] = Path(options_path).read_text(encoding="utf-8")
     tasks = discover(root, out)
     if on_start is not None:
         on_start(tasks)

@@ -143,11 +143,11 @@ def analyze_one(
 
             run = analyze(
                 firing_path, motor_path=design_path, out=report_dir, write=False,
-                method=options.get("method", "dynamic"), calibrate_until=options.get("calibrate_until"),
-                reader=ReaderOptions(**(options.get("reader") or {})),
+                method=options.get("method"), calibrate_until=options.get("calibrate_until"),
+                reader=ReaderOptions(**(options.get("reader") or {})), options_path=options.get("options_path"),
             )
             r = run.result
-            r.inputs.update({"input_hash": h, "batch_options": dict(options)})
+            r.inputs.update({"input_hash": h, "batch_options": {k: v for k, v in options.items() if k != "options_text"}})
             report = write_analysis_report(r, report_dir, force=True)
             b = r.breach
             row.update(

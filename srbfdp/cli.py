@@ -179,7 +179,8 @@ def analyze(
     motor: MotorOpt = None,
     out: OutDirOpt = None,
     force: ForceOpt = False,
-    method: Annotated[str, typer.Option(help="dynamic or quasi-steady Algorithm C.")] = "dynamic",
+    method: Annotated[Optional[str], typer.Option(help="dynamic or quasi-steady Algorithm C (default dynamic).")] = None,
+    options: Annotated[Optional[Path], typer.Option("--options", help="YAML of analysis options (see configs/analysis-defaults.yaml).")] = None,
     calibrate_on: Annotated[Optional[list[Path]], typer.Option("--calibrate-on", help="Nominal firing(s) of the same motor to calibrate on.")] = None,
     calibrate_until: Annotated[Optional[str], typer.Option(help="Calibrate on this firing's own start, up to TIME.")] = None,
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
@@ -199,6 +200,7 @@ def analyze(
         run = run_analyze(
             firing, motor_path=motor, out=out, force=force, method=method, calibrate_on=calibrate_on,
             calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, progress=stages,
+            options_path=options,
         )
     _print_analysis(run)
 
@@ -212,7 +214,8 @@ def batch(
     force: Annotated[bool, typer.Option("--force", help="Analyse again even firings whose inputs did not change.")] = False,
     executor: Annotated[str, typer.Option(help="local (processes) or dask (needs the dask extra).")] = "local",
     scheduler: Annotated[Optional[str], typer.Option(help="dask.distributed scheduler address, e.g. tcp://host:8786 (implies --executor dask).")] = None,
-    method: Annotated[str, typer.Option(help="dynamic or quasi-steady Algorithm C.")] = "dynamic",
+    method: Annotated[Optional[str], typer.Option(help="dynamic or quasi-steady Algorithm C (default dynamic).")] = None,
+    options: Annotated[Optional[Path], typer.Option("--options", help="YAML of analysis options (see configs/analysis-defaults.yaml).")] = None,
     calibrate_until: Annotated[Optional[str], typer.Option(help="Calibrate each firing on its own start, up to TIME.")] = None,
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
@@ -229,7 +232,7 @@ def batch(
     with b.BatchProgress() as shown:
         run = b.run_batch(
             directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
-            calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader,
+            calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, options_path=options,
             on_start=shown.start, on_row=shown.row,
         )
     _console().print(b.render_table(run))

@@ -93,16 +93,19 @@ def analyze(
     motor_path: str | Path | None = None,
     out: str | Path | None = None,
     force: bool = False,
-    method: str = "dynamic",
+    method: str | None = None,
     calibrate_on: list[str | Path] | None = None,
     calibrate_until: float | None = None,
     reader: ReaderOptions | None = None,
     write: bool = True,
     progress=None,
+    options_path: str | Path | None = None,
 ) -> AnalyzeRun:
     """Read a firing and its design, analyse it and write its report folder.
 
-    ``progress`` is an optional callable ``progress(stage: str)`` the CLI uses for its display.
+    ``progress`` is an optional callable ``progress(stage: str)`` the CLI uses for its display;
+    ``options_path`` a YAML of analysis options (``configs/analysis-defaults.yaml`` holds the
+    defaults); ``method`` and ``calibrate_until`` given here win over it.
     """
     import time as _time
 
@@ -126,7 +129,17 @@ def analyze(
     timings["read_s"] = _time.perf_counter() - t0
     tick("reconstructing the hole area")
     t1 = _time.perf_counter()
-    options = AnalyzeOptions(method=method, calibrate_until=calibrate_until)
+    settings = {}
+    if options_path is not None:
+        from .io.options import load_analysis_options
+
+        settings = load_analysis_options(options_path)
+    # the command line wins over the options file, which wins over the built-in defaults
+    if method is not None:
+        settings["method"] = method
+    if calibrate_until is not None:
+        settings["calibrate_until"] = calibrate_until
+    options = AnalyzeOptions(**settings)
     result = analyze_firing(firing, motor, options, nominal=nominal or None)
     result.inputs.update({
         "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),

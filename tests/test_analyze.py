@@ -248,3 +248,17 @@ def test_grain_crack_is_a_burn_area_anomaly(motor):
     res = analyze_firing(measured(simulate(truth, rate=1000)), motor)
     assert res.fault_mode == "burn_area_anomaly", res.fault_mode_reason
     assert not res.breach.detected
+
+
+def test_cli_analyze_with_an_options_file(tmp_path):
+    """--options sets the analysis; a flag on the command line wins over the file."""
+    opts = tmp_path / "opt.yaml"
+    opts.write_text("method: quasi-steady\n")
+    firing = ROOT / "sample_firings" / "side_breach.csv"
+    assert main(["analyze", str(firing), "--out", str(tmp_path / "a"), "--options", str(opts)]) == 0
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["method"] == "quasi-steady"
+    assert main(["analyze", str(firing), "--out", str(tmp_path / "b"), "--options", str(opts), "--method", "dynamic"]) == 0
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["method"] == "dynamic"
+    opts.write_text("methd: dynamic\n")
+    assert main(["analyze", str(firing), "--out", str(tmp_path / "c"), "--options", str(opts)]) == 2
+    assert not (tmp_path / "c").exists()

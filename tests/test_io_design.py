@@ -326,9 +326,26 @@ def test_describe_design_shows_units():
     assert len(text.splitlines()) > 15
 
 
-def test_analysis_defaults_is_a_mapping():
-    data = yaml.load((REPO / "configs" / "analysis-defaults.yaml").read_text(), Loader=DesignLoader)
-    assert isinstance(data, dict) and data.get("method") in ("dynamic", "quasi-steady")
+def test_analysis_defaults_file_holds_the_built_in_defaults():
+    from srbfdp.diagnose.analysis import AnalyzeOptions
+    from srbfdp.io.options import load_analysis_options
+
+    assert AnalyzeOptions(**load_analysis_options(REPO / "configs" / "analysis-defaults.yaml")) == AnalyzeOptions()
+
+
+def test_analysis_options_file_is_checked(tmp_path):
+    from srbfdp.errors import OptionError
+    from srbfdp.io.options import load_analysis_options
+
+    f = tmp_path / "opt.yaml"
+    f.write_text("method: quasi-steady\ncalibrate_until: 2500 ms\ndetector: {threshold_sigma: 8}\n")
+    assert load_analysis_options(f) == {"method": "quasi-steady", "calibrate_until": 2.5, "threshold": 8.0}
+    f.write_text("metod: dynamic\n")
+    with pytest.raises(OptionError, match="did you mean 'method'"):
+        load_analysis_options(f)
+    f.write_text("detector: {threshold_sigma: -1}\n")
+    with pytest.raises(OptionError, match="detector.threshold_sigma"):
+        load_analysis_options(f)
 
 
 def test_misspelling_reported_before_the_missing_field():
