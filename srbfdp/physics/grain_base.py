@@ -1,18 +1,7 @@
-"""Grain geometry, the base of :mod:`.grain`: BATES and the regression map of any 2-D port.
-
-The design curve S_b = f(R) of a grain from its shape (MODEL.md: V = V0 + int f dR).
-
-Two families:
-
-- BATES (cylindrical core, optionally inhibited ends), analytic.
-- Any 2D port (finocyl, or a circular core as a check) through a regression map: the port is
-  rasterised on a square map over the grain diameter (openMotor's approach, 750 pixels), the
-  signed Euclidean distance from the port boundary (``scipy.ndimage.distance_transform_edt``)
-  is the web at which each point burns, the burning perimeter at web R is the length of the
-  R-contour inside the casing (marching squares, ``contourpy``) and the port area follows from
-  integrating the perimeter.
-
-All functions are pure, SI, and take arrays of web where that makes sense.
+"""Grain geometry, the base of :mod:`.grain`: BATES analytically, and the regression map of any
+2-D port (rasterised over the grain diameter, the signed distance from the port boundary as the
+web at which each point burns, the burning perimeter from the contour at web R; see
+:mod:`.grain` for the whole picture). Pure, SI, vectorised over the web.
 """
 
 from __future__ import annotations
