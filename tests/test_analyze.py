@@ -262,3 +262,16 @@ def test_cli_analyze_with_an_options_file(tmp_path):
     opts.write_text("methd: dynamic\n")
     assert main(["analyze", str(firing), "--out", str(tmp_path / "c"), "--options", str(opts)]) == 2
     assert not (tmp_path / "c").exists()
+
+
+def test_breach_inside_the_default_calibration_window(motor):
+    """The paper's case opens at t0 = 1 s, inside the first 15 % of the burn that calibrates the
+    flow: the calibration is redone on the firing up to the onset, so the hole is not biased."""
+    fault = FaultSpec(motor.site("side_wall"), onset=0.5, initial_radius=2e-3)  # heat-transfer law
+    sim = simulate(motor, rate=1000, fault=fault)
+    res = analyze_firing(measured(sim, seed=4), motor)
+    assert res.breach.detected and fault.onset <= res.breach.onset_s <= fault.onset + 0.6
+    assert res.calibration["window_s"][1] < res.breach.onset_s
+    assert res.calibration["flow_scale"] == pytest.approx(1.0, abs=2e-3)
+    assert rms_of_max(res.reconstruction.hole_area, sim.hole_area, burn_mask(sim)) <= 0.01
+    assert any("calibrated again" in n for n in res.notes)

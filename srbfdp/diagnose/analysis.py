@@ -106,15 +106,35 @@ def analyze_firing(
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
     baseline = _baseline(motor, nominal, options, notes)
-    web_ref = _calibration_web(t, p, motor, window, calib)
-    level_sigma = cal.web_scale_sigma(t, window) if baseline is not None else calib.flow_scale_sigma
-    rec = rc.reconstruct(
-        t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
-        flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
-    )
     h, _ = rc.uniform_step(t)
     burn_time = window.burnout - window.ignition
     block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
+    s_t0 = motor.nozzle.throat_area
+
+    def reconstruct_and_detect(calib):
+        web_ref = _calibration_web(t, p, motor, window, calib)
+        level_sigma = cal.web_scale_sigma(t, window) if baseline is not None else calib.flow_scale_sigma
+        rec = rc.reconstruct(
+            t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
+            flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
+        )
+        # what the model cannot resolve: the calibration's own spread and the design curve's shape error
+        cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
+        det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
+                                 delta=options.delta, threshold=options.threshold)
+        return web_ref, level_sigma, rec, cal_sigma, det
+
+    web_ref, level_sigma, rec, cal_sigma, det = reconstruct_and_detect(calib)
+    if (det.detected and not nominal and baseline is None and options.calibrate_until is None
+            and calib.window_s is not None and det.onset_s < calib.window_s[1]):
+        # the hole opened inside the default nominal window and biased the flow scale: calibrate
+        # again on the firing up to two blocks before the onset, and read the hole again
+        until = max(det.onset_s - 2 * block, window.settled + 5 * block)
+        calib = cal.calibrate(t, p, motor, window, thrust=F, until=until, method=options.method,
+                              source=f"self until {until:.3g} s (before the onset)", use_web=options.web_calibration)
+        notes.append(f"the breach opened inside the default calibration window: calibrated again on the firing up to "
+                     f"{until:.3g} s")
+        web_ref, level_sigma, rec, cal_sigma, det = reconstruct_and_detect(calib)
     if baseline is not None:
         past = rec.active & ((rec.web > baseline.web[-1]) | (rec.web < baseline.web[0]))
         if past.any():
@@ -127,11 +147,6 @@ def analyze_firing(
             "correction_range": [float(np.min(baseline.correction)), float(np.max(baseline.correction))],
             "spread_max": float(np.max(baseline.spread)),
             "smoother": "cubic smoothing spline, penalty by generalised cross-validation"}})
-    s_t0 = motor.nozzle.throat_area
-    # what the model cannot resolve: the calibration's own spread and the design curve's shape error
-    cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
-    det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
-                             delta=options.delta, threshold=options.threshold)
     # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
     det_neg = onset.detect_onset(t, -rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
