@@ -10,7 +10,8 @@ method: dynamic
 storage_coefficient: gamma     # kappa: gamma (adiabatic, as Eq. 20) or a number between 1 and gamma
 
 # Nominal window of the firing's own start for the flow calibration; null = the first 15 % of
-# the burn after the ignition transient. (--calibrate-on uses sister firings instead.)
+# the burn after the ignition transient, redone up to the onset when a breach opens inside it.
+# (--calibrate-on uses sister firings instead.)
 calibrate_until: null
 web_calibration: true          # scale the burn rate so the web burned equals the design web
 
