@@ -27,20 +27,30 @@ def noisy(sim, pn=0.002, fn=0.003, seed=0):
 
 
 def score(sim, res, motor):
+    """Errors on the analysis grid (a fast record is analysed on block means): the truth is
+    interpolated there."""
     rec = res.reconstruction
     act = rec.active
-    err = rec.hole_area[act] - sim.hole_area[act]
+    t = rec.time
+
+    def truth(x):
+        return np.interp(t, sim.time, x)
+
+    hole = truth(sim.hole_area)
+    err = rec.hole_area[act] - hole[act]
     hmax = max(sim.hole_area.max(), 1e-12)
     th = res.thrust
+
     def rms_rel(a, b, m):
         return float(np.sqrt(np.mean((a[m] - b[m]) ** 2)) / max(np.abs(b[m]).max(), 1e-12))
+
     return {
         "hole_rms_of_max": float(np.sqrt(np.mean(err**2)) / hmax),
         "hole_max_abs_of_throat": float(np.abs(rec.hole_area[act]).max() / motor.nozzle.throat_area),
         "detected": res.breach.detected, "onset": res.breach.onset_s, "mode": res.fault_mode, "site": res.breach.site,
-        "nozzle_rms": rms_rel(th.nozzle, sim.thrust_nozzle, act),
-        "hole_thrust_rms": rms_rel(th.hole, sim.thrust_hole, act) if sim.thrust_hole.max() > 0 else 0.0,
-        "cell_rms": rms_rel(th.axial_model, sim.thrust, act),
+        "nozzle_rms": rms_rel(th.nozzle, truth(sim.thrust_nozzle), act),
+        "hole_thrust_rms": rms_rel(th.hole, truth(sim.thrust_hole), act) if sim.thrust_hole.max() > 0 else 0.0,
+        "cell_rms": rms_rel(th.axial_model, truth(sim.thrust), act),
     }
 
 
