@@ -215,7 +215,12 @@ def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, 
         E = np.eye(P) * dz
         pts = x0 + np.vstack([z, z + E, z - E]) * scale
         v = -f(pts)
-        g = (v[1:P + 1] - v[P + 1:]) / (2 * dz)
+        fwd, bwd = v[1:P + 1], v[P + 1:]
+        # at the edge of the prior's support one neighbour is infinite: take the one-sided difference
+        with np.errstate(invalid="ignore"):
+            g = (fwd - bwd) / (2 * dz)
+            g = np.where(np.isfinite(g), g, np.where(np.isfinite(fwd), (fwd - v[0]) / dz,
+                                                     np.where(np.isfinite(bwd), (v[0] - bwd) / dz, 0.0)))
         return float(v[0]), g
 
     best_x, best_f, success = None, np.inf, False
