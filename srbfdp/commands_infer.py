@@ -121,11 +121,9 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
     if write:
         from .report.html import render_html
         from .report.infer_plots import change_pdf_figure, track_figure
-        from .report.plots import figure_png
-        from .report.writer import write_report
+        from .report.writer import figures_to_png, write_report
 
-        figs = {"track.png": track_figure(result), "change_posteriors.png": change_pdf_figure(result)}
-        pngs = {k: figure_png(v) for k, v in figs.items()}
+        pngs = figures_to_png({"track.png": track_figure(result), "change_posteriors.png": change_pdf_figure(result)})
         table = track_table(result)
         html = render_html(f"srbfdp track: {Path(firing_path).name}", summary, pngs, summary["inputs"],
                            summary["versions"], {"track": table})

@@ -28,15 +28,9 @@ import numpy as np
 from ..errors import ConvergenceError, OptionError
 from ..motor import Motor
 from ..physics import ablation, burn
+from ..physics.burn import _cumtrapz
 from ..physics import hole as hole_geom
 from .ldpm import FaultSpec, SimulationResult, estimate_burn_time, thrust_components
-
-
-def _cumtrapz(y, t):
-    out = np.empty_like(y)
-    out[0] = 0.0
-    np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t), out=out[1:])
-    return out
 
 
 def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):

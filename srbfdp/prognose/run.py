@@ -453,22 +453,14 @@ def prediction_summary(run: PredictRun, inputs: dict | None = None) -> dict[str,
 def write_prediction_report(run: PredictRun, out_dir, *, force: bool = False, inputs: dict | None = None) -> Path:
     """Write the ``predict`` report folder (CONTRACT.md 'Report folder') atomically."""
     from ..report.html import render_html
-    from ..report.plots import figure_png
     from ..report.prognosis_plots import prognosis_figures
-    from ..report.writer import _close, write_report
+    from ..report.writer import figures_to_png, write_report
 
     summary = prediction_summary(run, inputs)
     tables = {"prognosis": prognosis_table(run.primary)}
     if len(run.predictions) > 1:
         tables["prognosis_cutoffs"] = cutoffs_table(run)
-    figures = prognosis_figures(run)
-    pngs: dict[str, bytes] = {}
-    try:
-        for name, fig in figures.items():
-            pngs[name] = figure_png(fig)
-    finally:
-        for fig in figures.values():
-            _close(fig)
+    pngs = figures_to_png(prognosis_figures(run))
     name = Path(run.firing.source).name if run.firing.source else run.motor.name
     html = render_html(f"srbfdp prediction: {name}", summary, pngs, summary.get("inputs", {}),
                        summary.get("versions", {}), tables)

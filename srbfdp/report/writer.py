@@ -58,6 +58,20 @@ def _close(fig: Any) -> None:
         plt.close(fig)
 
 
+def figures_to_png(figures: Mapping[str, Any]) -> dict[str, bytes]:
+    """Render each figure to PNG bytes once (for plots/ and the page alike), closing every figure."""
+    from .plots import figure_png
+
+    pngs: dict[str, bytes] = {}
+    try:
+        for name, fig in figures.items():
+            pngs[name] = figure_png(fig)
+    finally:
+        for fig in figures.values():
+            _close(fig)
+    return pngs
+
+
 def _check_name(name: str, what: str) -> str:
     if not name or Path(name).name != name or name in (".", ".."):
         raise ValueError(f"{what} {name!r} must be a plain file name")
@@ -199,20 +213,13 @@ def write_analysis_report(
     if _exists(out.absolute()) and not force:  # fail before spending time on plots
         raise ReportExistsError("report folder exists already; use --force to replace it", source=str(out_dir))
     from .html import render_html
-    from .plots import analysis_figures, figure_png
+    from .plots import analysis_figures
     from .summary import analysis_summary
     from .tables import analysis_tables
 
     tables = analysis_tables(result)
     summary = analysis_summary(result, versions)
-    figures = analysis_figures(result)
-    pngs: dict[str, bytes] = {}
-    try:
-        for name, fig in figures.items():
-            pngs[name] = figure_png(fig)
-    finally:
-        for fig in figures.values():
-            _close(fig)
+    pngs = figures_to_png(analysis_figures(result))
     name = Path(result.firing.source).name if result.firing.source else result.motor_name
     html = render_html(
         f"srbfdp analysis: {name}",
