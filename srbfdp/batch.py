@@ -14,7 +14,9 @@ The shape (CONTRACT.md ``batch``, issue 6), one module an idea:
   stored in the report's ``summary.json`` (``inputs.input_hash``, written atomically with the
   report); a firing whose hash did not change is ``skipped`` and its row read back from that
   summary.
-- :mod:`srbfdp.batch_executors`: the ``local`` process pool, ``dask``, and the serial run.
+- :mod:`srbfdp.batch_executors`: the ``local`` executor (supervised worker processes,
+  :mod:`srbfdp.batch_pool`: a worker that dies fails its own firing only, ``timeout`` stops a
+  firing) and ``dask``.
 - here: :func:`run_batch` drives discovery and the executor and writes ``batch_summary.csv``
   and ``batch_summary.json``; :func:`exit_code` maps rows to the CI exit codes (3 breach,
   4 error).
@@ -26,11 +28,14 @@ Every public name of these modules is importable from here (``srbfdp.batch.<name
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
+import math
 import os
-import tempfile
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -40,8 +45,8 @@ from typing import Any
 from . import __version__
 from .batch_discover import (FIRING_SUFFIXES, NOT_FIRING_STEMS, REPORT_DIR_NAMES, REPORT_MARKERS, Task, discover,
                              report_names)
-from .batch_display import BatchProgress, render_table
-from .batch_executors import Job, _dask, _run_dask, _run_local, _run_serial
+from .batch_display import BatchProgress, render_table, summary_line
+from .batch_executors import Job, _dask, _run_dask, _run_local
 from .batch_firing import COLUMNS, HASH_SCHEMA, Row, _empty_row, analyze_one, input_hash
 from .errors import OptionError
 
@@ -61,6 +66,7 @@ __all__ = [
     "exit_code",
     "check_fail_on",
     "render_table",
+    "summary_line",
     "BatchProgress",
 ]
 
@@ -115,6 +121,8 @@ def run_batch(
     options_path: str | Path | None = None,
     on_start: Callable[[list[Task]], None] | None = None,
     on_row: Callable[[Row], None] | None = None,
+    timeout: float | None = None,
+    fn: Callable[..., Row] | None = None,
 ) -> BatchRun:
     """Analyse every firing under ``root``; write the reports and ``batch_summary.csv``/``.json``.
 
@@ -125,7 +133,8 @@ def run_batch(
     out : path
         Output folder: one report folder per firing (:func:`report_names`) and the two summaries.
     jobs : int, optional
-        Worker processes (default: the cores). ``1`` with the local executor runs in this process.
+        Worker processes (default: the cores). The local executor runs even ``1`` in a worker
+        process of its own, so that a crash or a time limit stops one firing, not the batch.
     executor : str
         ``local`` (a process pool) or ``dask`` (dask.distributed; a LocalCluster of ``jobs``
         workers unless ``scheduler`` is given). ``scheduler`` implies ``dask``.
@@ -139,6 +148,18 @@ def run_batch(
         text enters every firing's input hash).
     on_start, on_row : callable, optional
         Called with the task list before the work, and with each row as it completes.
+    timeout : float, optional
+        Time limit of one firing [s] (default: none). A firing over it is stopped and is a row
+        with status ``error`` and ``error_type`` ``Timeout``; it is not retried.
+    fn : callable, optional
+        The per-firing function (default :func:`analyze_one`): a top-level function of an
+        importable module with the signature and contract of :func:`analyze_one`.
+
+    With the local executor every firing runs in a supervised worker process
+    (:mod:`srbfdp.batch_pool`): a worker that dies (a signal, the out-of-memory killer) fails
+    only its own firing, after one retry in a fresh process (``error_type`` ``WorkerDied``).
+    A SIGTERM during the batch (where the caller left it at its default action) is handled
+    like Ctrl-C: the workers are stopped and :class:`KeyboardInterrupt` is raised.
 
     Returns
     -------
@@ -156,6 +177,9 @@ def run_batch(
         raise OptionError(f"must be at least 1, got {jobs}", field="--jobs")
     if method is not None and method not in ("dynamic", "quasi-steady"):
         raise OptionError(f"unknown method {method!r}; use dynamic or quasi-steady", field="--method")
+    if timeout is not None and not (float(timeout) > 0 and math.isfinite(float(timeout))):
+        raise OptionError(f"must be a positive time, got {timeout:g} s", field="--timeout")
+    fn = analyze_one if fn is None else fn
     if executor == "dask":
         _dask()  # fail before any work when the extra is missing
     root, out = Path(root), Path(out)
@@ -170,6 +194,13 @@ def run_batch(
         load_analysis_options(options_path)  # a bad file stops the batch before any work
         options["options_path"] = str(Path(options_path).resolve())
         options["options_text"] = Path(options_path).read_text(encoding="utf-8")
+    from .io.outputs import check_file_target, check_output_path
+
+    # the out folder holds many reports: it may not be the campaign folder, the working folder
+    # or an ancestor of either (inside the campaign is fine: discovery skips it)
+    check_output_path(out, inputs=[root, options_path])
+    for summary in (out / "batch_summary.csv", out / "batch_summary.json"):
+        check_file_target(summary, force=True)  # only the summaries an earlier batch wrote are replaced
     tasks = discover(root, out)
     if on_start is not None:
         on_start(tasks)
@@ -197,12 +228,11 @@ def run_batch(
             runnable.append((t, str((out / t.name).absolute())))
     if runnable:
         out.mkdir(parents=True, exist_ok=True)
-        if executor == "dask":
-            _run_dask(runnable, options, force, n_procs, scheduler, done)
-        elif n_procs == 1 or len(runnable) == 1:
-            _run_serial(runnable, options, force, done)
-        else:
-            _run_local(runnable, options, force, min(n_procs, len(runnable)), done)
+        with _sigterm_as_interrupt():
+            if executor == "dask":
+                _run_dask(runnable, options, force, n_procs, scheduler, done, fn=fn, timeout=timeout)
+            else:
+                _run_local(runnable, options, force, min(n_procs, len(runnable)), done, fn=fn, timeout=timeout)
     run = BatchRun(
         root=root, out=out, rows=[rows[t.rel] for t in tasks],
         summary_csv=out / "batch_summary.csv", summary_json=out / "batch_summary.json",
@@ -212,17 +242,34 @@ def run_batch(
     return run
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises :class:`KeyboardInterrupt` while the batch runs, so the executors stop
+    their workers on the way out, as on Ctrl-C. Only in the main thread and only where SIGTERM
+    has its default action (a handler of the caller, such as the CLI's, stays in charge)."""
+    if (not hasattr(signal, "SIGTERM") or threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
+        yield
+        return
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    old = signal.signal(signal.SIGTERM, on_term)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    from .io.outputs import write_file_atomically
+
+    def fill(tmp: Path) -> None:
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
             f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    write_file_atomically(path, fill, force=True, command="batch")
 
 
 def write_summary(run: BatchRun) -> tuple[Path, Path]:

@@ -1,6 +1,7 @@
 """Discovery for ``srbfdp batch``: the firings under a folder, their designs and report folder names.
 
-:func:`discover` walks a folder for firings (``.csv``, ``.parquet``), pairs each with its
+:func:`discover` walks a folder for firings (``.csv``, ``.csv.gz``/``.bz2``/``.xz``, ``.parquet``,
+``.xlsx``), pairs each with its
 beside-design (:func:`srbfdp.pipeline.beside_design`) and gives each a report folder name that
 cannot collide (:func:`report_names`); report folders, truth files and designs are not taken
 for firings.
@@ -18,7 +19,8 @@ from .errors import DesignError, OptionError
 
 __all__ = ["FIRING_SUFFIXES", "Task", "discover", "report_names"]
 
-FIRING_SUFFIXES = (".csv", ".parquet")
+#: suffixes of firing files, longest first (``.csv.gz`` before ``.csv``)
+FIRING_SUFFIXES = (".csv.gz", ".csv.bz2", ".csv.xz", ".csv", ".parquet", ".xlsx")
 #: stems of the files a report folder holds; never firings
 NOT_FIRING_STEMS = frozenset({"batch_summary", "hole_area", "thrust", "prognosis", "track", "summary"})
 #: folders that are report folders by name
@@ -44,12 +46,18 @@ class Task:
     design_error: str | None = None
 
 
+def firing_suffix(name: str) -> str:
+    """The firing suffix ``name`` ends with (``.csv.gz``, ``.csv``, ...; case-insensitive), or ''."""
+    low = name.lower()
+    return next((s for s in FIRING_SUFFIXES if low.endswith(s) and len(low) > len(s)), "")
+
+
 def _is_firing_name(name: str) -> bool:
     low = name.lower()
     if name.startswith("."):
         return False
-    suffix = os.path.splitext(low)[1]
-    if suffix not in FIRING_SUFFIXES:
+    suffix = firing_suffix(low)
+    if not suffix:
         return False
     stem = low[: -len(suffix)]
     if stem.endswith(".truth") or stem in NOT_FIRING_STEMS:
@@ -71,7 +79,7 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
 
     Skipped: hidden files and folders, ``*.truth.csv``/``.parquet``, files named like report
     tables (``batch_summary.*``, ``hole_area.*``, ``thrust.*``, ``prognosis.*``, ``track.*``),
-    designs (anything not ``.csv``/``.parquet``), and everything inside a report folder: the
+    designs (anything not a firing suffix, :data:`FIRING_SUFFIXES`), and everything inside a report folder: the
     ``out`` folder, a folder named ``reports``, or a folder (below ``root``) that holds
     ``summary.json`` or ``batch_summary.json``.
 
@@ -114,10 +122,14 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
 
     tasks = []
     for (p, rel), name in zip(found, names):
+        # f.csv.gz pairs with f.yaml as f.csv does (beside_design strips only the last suffix)
+        suffix = firing_suffix(p.name)
+        lookup = p.with_name(p.name[: -len(suffix)] + ".csv") if "." in suffix[1:] else p
         try:
-            design, err = beside_design(p), None
+            design, err = beside_design(lookup), None
         except DesignError as exc:
-            design, err = None, exc.one_line()
+            design, err = None, DesignError(exc.message.replace(lookup.name, p.name) if lookup != p else exc.message,
+                                            source=str(p), field=exc.field).one_line()
         tasks.append(Task(path=p, rel=rel, name=name, design=design, design_error=err))
     return tasks
 
@@ -132,13 +144,17 @@ def report_names(rels: Iterable[str]) -> list[str]:
     """
     rels = list(rels)
 
+    def split(name: str) -> tuple[str, str]:
+        suffix = firing_suffix(name) or os.path.splitext(name)[1]
+        return name[: len(name) - len(suffix)], suffix
+
     def base(rel: str) -> str:
         parts = rel.split("/")
-        stem, _ = os.path.splitext(parts[-1])
+        stem, _ = split(parts[-1])
         return "__".join([*parts[:-1], stem])
 
     def with_suffix(rel: str) -> str:
-        return base(rel) + "_" + os.path.splitext(rel)[1].lstrip(".").lower()
+        return base(rel) + "_" + split(rel.split("/")[-1])[1].lstrip(".").lower().replace(".", "_")
 
     def with_hash(rel: str) -> str:
         return base(rel) + "-" + hashlib.sha1(rel.encode()).hexdigest()[:8]

@@ -10,7 +10,7 @@ if TYPE_CHECKING:
     from .batch import BatchRun
     from .batch_discover import Task
 
-__all__ = ["render_table", "BatchProgress"]
+__all__ = ["render_table", "summary_line", "BatchProgress"]
 
 
 _STYLE = {"ok": "green", "skipped": "cyan", "error": "bold red"}
@@ -43,8 +43,8 @@ def render_table(run: BatchRun, max_rows: int = 200):
     t = Table(
         title=_esc(f"srbfdp batch: {run.root} ({len(run.rows)} firings)"),
         caption=(
-            f"{c['ok']} analysed, {c['skipped']} unchanged, {c['error']} failed, {c['breach']} with a breach; "
-            f"{run.elapsed_s:.1f} s; summary {_esc(run.summary_csv)}" + (f"; {hidden} rows not shown" if hidden else "")
+            f"{c['breach']} with a breach; {run.elapsed_s:.1f} s; summary {_esc(run.summary_csv)}"
+            + (f"; {hidden} rows not shown" if hidden else "")
         ),
     )
     t.add_column("firing", overflow="fold", ratio=2)
@@ -62,6 +62,13 @@ def render_table(run: BatchRun, max_rows: int = 200):
             _esc(_short_error(r) if r["status"] == "error" else (r.get("report") or "")),
         )
     return t
+
+
+def summary_line(run: BatchRun) -> str:
+    """The last line of the CLI's output: ``12 firings: 10 ok, 1 skipped, 1 failed`` (plain text)."""
+    c = run.counts()
+    n = len(run.rows)
+    return f"{n} firing{'' if n == 1 else 's'}: {c['ok']} ok, {c['skipped']} skipped, {c['error']} failed"
 
 
 def _short_error(r: Row) -> str:

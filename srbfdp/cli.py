@@ -29,8 +29,8 @@ _STATE = {"debug": False}
 
 # ---- options shared by several commands (defined once) -------------------------------------
 MotorOpt = Annotated[Optional[Path], typer.Option("--motor", "-m", help="Motor design (.yaml or openMotor .ric). Default: the design beside the firing.")]
-OutDirOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Report folder. Default: reports/<firing stem>/.")]
-ForceOpt = Annotated[bool, typer.Option("--force", help="Replace an existing report.")]
+OutDirOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Report folder. Default: reports/<firing stem>/ (analyze), reports/<stem>-predict/, reports/<stem>-track/.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Replace an existing report, only one this command wrote (never a folder of yours).")]
 TimeColOpt = Annotated[Optional[str], typer.Option("--time-col", help="Name of the time column.")]
 PressureColOpt = Annotated[Optional[str], typer.Option("--pressure-col", help="Name of the pressure column.")]
 ThrustColOpt = Annotated[Optional[str], typer.Option("--thrust-col", help="Name of the thrust column.")]
@@ -217,25 +217,35 @@ def batch(
     method: Annotated[Optional[str], typer.Option(help="dynamic or quasi-steady Algorithm C (default dynamic).")] = None,
     options: Annotated[Optional[Path], typer.Option("--options", help="YAML of analysis options (see configs/analysis-defaults.yaml).")] = None,
     calibrate_until: Annotated[Optional[str], typer.Option(help="Calibrate each firing on its own start, up to TIME.")] = None,
+    timeout: Annotated[Optional[str], typer.Option("--timeout", help="Time limit of one firing (30s, 5min); a firing over it is stopped and fails. Default: none.")] = None,
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, despike: DespikeOpt = False,
 ):
     """Analyse every firing under DIR in parallel; one report each, batch_summary.csv/.json, CI exit codes.
 
+    Each firing runs in a worker process: one that crashes or is killed (out of memory) fails
+    only its firing, after one retry; the others go on.
+
     Example: srbfdp batch campaign/ --jobs 4 --out reports --fail-on breach
     """
     from . import batch as b
 
     mode = b.check_fail_on(fail_on)
+    limit = parse_time(timeout, "--timeout")
     reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, None, despike)
-    with b.BatchProgress() as shown:
-        run = b.run_batch(
-            directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
-            calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, options_path=options,
-            on_start=shown.start, on_row=shown.row,
-        )
+    try:
+        with b.BatchProgress() as shown:
+            run = b.run_batch(
+                directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
+                calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, options_path=options,
+                on_start=shown.start, on_row=shown.row, timeout=limit,
+            )
+    except KeyboardInterrupt:  # typer turns it into a silent Exit(130): say it here, once
+        print("srbfdp: interrupted; the batch's workers were stopped", file=sys.stderr)
+        raise typer.Exit(130) from None
     _console().print(b.render_table(run))
+    print(b.summary_line(run))
     code = b.exit_code(run.rows, mode)
     if code:
         raise typer.Exit(code)
@@ -277,6 +287,7 @@ def calibrate(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    allow_anomalous: Annotated[bool, typer.Option("--allow-anomalous", help="Use firings that show a breach or another anomaly (refused otherwise), with a warning.")] = False,
 ):
     """Learn c*, a_ref (and a_ref*c*), the nozzle ablation speed and the noise intensity from nominal firings.
 
@@ -284,8 +295,20 @@ def calibrate(
     """
     from .commands_infer import run_calibrate
 
+    import warnings
+
+    from .diagnose.screen import AnomalousFiringWarning
+
     reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
-    run = run_calibrate(firings, motor_path=motor, out=out, force=force, reader=reader)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", AnomalousFiringWarning)
+        run = run_calibrate(firings, motor_path=motor, out=out, force=force, reader=reader,
+                            allow_anomalous=allow_anomalous)
+    for w in caught:  # one loud line each on stderr; other warnings go on as Python shows them
+        if issubclass(w.category, AnomalousFiringWarning):
+            print(f"srbfdp: WARNING: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     print(run.text)
     print(f"wrote {run.out}")
 
@@ -401,8 +424,29 @@ def _click_exceptions() -> tuple[tuple[type, ...], tuple[type, ...]]:
     return tuple(usage), tuple(aborts)
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is so that every writer's clean-up runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _install_sigterm() -> None:
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: run the app and map errors to exit codes (the one place that does)."""
+    """Console entry point: run the app and map errors to exit codes (the one place that does).
+
+    SIGINT and SIGTERM unwind like an exception, so temporary files and folders are removed and
+    nothing half-written is left; the command ends with one line and exit 130 or 143.
+    """
+    _install_sigterm()
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
     if debug:  # a root option, accepted anywhere on the line (``srbfdp analyze f.csv --debug``)
@@ -420,8 +464,11 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # click may raise it for --help
         return int(exc.code or 0)
     except KeyboardInterrupt:
-        print("srbfdp: interrupted", file=sys.stderr)
+        print("srbfdp: interrupted; nothing half-written was left", file=sys.stderr)
         return 130
+    except Terminated:
+        print("srbfdp: terminated; nothing half-written was left", file=sys.stderr)
+        return 143
     except PermissionError as exc:  # an output (or input) the user may not write or read: usage, not a bug
         if debug:
             raise
@@ -429,8 +476,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except Exception as exc:  # click usage errors and the unexpected
         usage, aborts = _click_exceptions()
-        if isinstance(exc, aborts):
-            return 1
+        if isinstance(exc, aborts):  # click turns Ctrl-C into an Abort
+            print("srbfdp: interrupted; nothing half-written was left", file=sys.stderr)
+            return 130
         if isinstance(exc, usage):
             if type(exc).__name__ == "NoArgsIsHelpError":  # plain ``srbfdp``: the help, as written
                 print(exc.format_message(), file=sys.stderr)

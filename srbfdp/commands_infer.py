@@ -102,16 +102,20 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
     motor_path : path, optional
         The design; default the one beside the firing (CONTRACT.md).
     out : path, optional
-        Report folder; default ``reports/<stem>/``.
+        Report folder; default ``reports/<stem>-track/``.
     window : float
         Window length. [s]
     """
     from .inference.track import track
 
-    out_dir = Path(out) if out is not None else default_report_dir(firing_path)
-    if write:
-        check_target(out_dir, force)
+    import math
+
+    if isinstance(window, bool) or not isinstance(window, (int, float)) or not math.isfinite(window) or not window > 0:
+        raise OptionError(f"must be a finite positive time, got {window!r}", field="--window")
+    out_dir = Path(out) if out is not None else default_report_dir(firing_path, "track")
     mpath = Path(motor_path) if motor_path else beside_design(firing_path)
+    if write:
+        check_target(out_dir, force, "track", inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path])
     motor = load_motor(mpath)
     firing = read(firing_path, reader, motor.ambient_pressure)
     result = track(firing.time, firing.pressure, motor, window=window)
@@ -128,7 +132,7 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
         html = render_html(f"srbfdp track: {Path(firing_path).name}", summary, pngs, summary["inputs"],
                            summary["versions"], {"track": table})
         report = write_report(out_dir, summary=summary, tables={"track": table}, figures=pngs, html=html,
-                              force=force)
+                              command="track", force=force)
     return TrackRun(result=result, summary=summary, report=report)
 
 
@@ -159,7 +163,7 @@ def calibration_text(post) -> str:
 
 
 def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
-                  reader: ReaderOptions | None = None) -> CalibrateRun:
+                  reader: ReaderOptions | None = None, allow_anomalous: bool = False) -> CalibrateRun:
     """``srbfdp calibrate``: posterior of the nominal parameters; writes the calibrated design YAML.
 
     Parameters
@@ -170,6 +174,8 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
         The design to calibrate (.yaml or .ric).
     out : path, optional
         Calibrated design (.yaml); nothing is written without it.
+    allow_anomalous : bool
+        Use firings that show a breach or another anomaly (refused otherwise), with a warning.
     """
     from . import __version__
     from .inference.calibrate import PRIOR_STD, WEB_SIGMA, calibrate_firings
@@ -182,10 +188,10 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
         out = Path(out)
         if out.suffix.lower() not in (".yaml", ".yml"):
             raise OptionError("the calibrated design must end in .yaml or .yml", field="--out")
-        if out.exists() and not force:
-            from .errors import ReportExistsError
+        from .io.outputs import check_file_target, check_output_path
 
-            raise ReportExistsError("exists already; use --force to replace it", source=str(out))
+        check_output_path(out, inputs=[motor_path, *paths], folder=False)
+        check_file_target(out, force=force)
     motor = load_motor(motor_path)
     data = []
     firings = []
@@ -193,6 +199,9 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
         f = read(p, reader, motor.ambient_pressure)
         firings.append(f)
         data.append((f.time, f.pressure, str(p)))
+    from .diagnose.screen import screen_calibration_firings  # a breached firing must not set c*
+
+    screen_calibration_firings(firings, motor, allow_anomalous=allow_anomalous)
     post = calibrate_firings(data, motor)
     text = calibration_text(post)
     # the baseline k(R) along the web, learned on the calibrated design (issue: sister baseline)
@@ -238,5 +247,5 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
                     + text)
         if baseline_note:
             provenance["baseline"] = baseline_note
-        save_design(calibrated, out, comments=comments, extra={"calibration": provenance})
+        save_design(calibrated, out, comments=comments, extra={"calibration": provenance}, force=force)
     return CalibrateRun(posterior=post, out=out, text=text)

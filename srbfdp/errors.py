@@ -6,6 +6,8 @@ line a user sees says what to fix.
 
 from __future__ import annotations
 
+import reprlib
+
 
 class SrbfdpError(Exception):
     """Base of all domain errors. ``exit_code`` is what the CLI returns for it."""
@@ -58,3 +60,39 @@ class ConvergenceError(SrbfdpError):
     """A numerical method did not converge (self-consistent iteration, inference, solver)."""
 
     exit_code = 1
+
+
+class _ShortRepr(reprlib.Repr):
+    """reprlib with small bounds; never converts a huge integer to text in full."""
+
+    def __init__(self):
+        super().__init__()
+        self.maxlevel = 3
+        self.maxlist = self.maxtuple = self.maxset = self.maxfrozenset = self.maxdeque = 4
+        self.maxdict = 4
+        self.maxstring = 60
+        self.maxlong = 40
+        self.maxother = 60
+
+    def repr_int(self, x, level):
+        if abs(x).bit_length() > 3 * self.maxlong:  # repr() of > 4300 digits raises ValueError
+            return f"<an integer of about {int(abs(x).bit_length() * 0.30103) + 1} digits>"
+        return super().repr_int(x, level)
+
+
+_SHORT = _ShortRepr()
+
+
+def short_repr(value, limit: int | None = None) -> str:
+    """A bounded repr of ``value`` for an error message: at most ``limit`` characters (default
+    :data:`srbfdp.limits.MAX_REPR_CHARS`), whatever its size or nesting."""
+    if limit is None:
+        from .limits import MAX_REPR_CHARS
+
+        limit = MAX_REPR_CHARS
+    try:
+        text = _SHORT.repr(value)
+    except Exception:  # a broken __repr__
+        text = f"<{type(value).__name__}>"
+    text = " ".join(text.splitlines())
+    return text if len(text) <= limit else text[: max(limit - 3, 1)] + "..."

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DesignError, FiringFileError, OptionError, ReportExistsError
+from .errors import DesignError, FiringFileError, OptionError
 from .motor import Motor
 from .results import AnalysisResult, Firing
 
@@ -36,17 +36,28 @@ class ReaderOptions:
         return {k: v for k, v in self.__dict__.items() if v not in (None, False)}
 
 
+def firing_stem(firing_path: str | Path) -> str:
+    """The firing's name without its suffixes: ``f`` for ``f.csv``, ``f.csv.gz`` and ``f.xlsx``."""
+    name = Path(firing_path).name
+    for comp in (".gz", ".bz2", ".xz"):
+        if name.lower().endswith(comp):
+            name = name[: -len(comp)]
+            break
+    return Path(name).stem or name
+
+
 def beside_design(firing_path: str | Path) -> Path:
     """The design that sits beside a firing: ``<firing>.yaml`` (or .yml, .ric), else ``motor.yaml``
     (or motor.yml, motor.ric) in the same folder (CONTRACT.md)."""
     fp = Path(firing_path)
-    candidates = [fp.with_suffix(s) for s in DESIGN_SUFFIXES] + [fp.parent / f"motor{s}" for s in DESIGN_SUFFIXES]
+    stem = firing_stem(fp)
+    candidates = [fp.with_name(stem + s) for s in DESIGN_SUFFIXES] + [fp.parent / f"motor{s}" for s in DESIGN_SUFFIXES]
     for c in candidates:
         if c.is_file() and c != fp:
             return c
     raise DesignError(
         "no design found beside the firing (looked for "
-        f"{fp.with_suffix('.yaml').name} and motor.yaml in its folder); give one with --motor",
+        f"{stem}.yaml, {stem}.ric and motor.yaml in its folder); give one with --motor",
         source=str(fp),
     )
 
@@ -68,15 +79,23 @@ def read(path: str | Path, reader: ReaderOptions | None = None, ambient_pressure
     )
 
 
-def default_report_dir(firing_path: str | Path) -> Path:
-    """``reports/<firing stem>/`` under the working folder (CONTRACT.md)."""
-    return Path("reports") / Path(firing_path).stem
+REPORT_SUFFIX = {"analyze": "", "predict": "-predict", "track": "-track"}
 
 
-def check_target(out: Path, force: bool) -> None:
-    """Fail before any work when the report exists and ``--force`` was not given."""
-    if out.exists() and not force:
-        raise ReportExistsError(f"the report folder exists already; use --force to replace it", source=str(out))
+def default_report_dir(firing_path: str | Path, command: str = "analyze") -> Path:
+    """Each command's own report folder under the working folder: ``reports/<stem>/`` for analyze,
+    ``reports/<stem>-predict/`` and ``reports/<stem>-track/`` for predict and track (CONTRACT.md),
+    so no command's ``--force`` meets another's report."""
+    return Path("reports") / f"{firing_stem(firing_path)}{REPORT_SUFFIX[command]}"
+
+
+def check_target(out: Path, force: bool, command: str, inputs=()) -> None:
+    """Fail before any work when ``out`` may not be written: it holds or is an input, or it exists
+    and is not this command's own report to replace with ``--force`` (:mod:`srbfdp.io.outputs`)."""
+    from .io.outputs import check_output_path, check_report_target
+
+    check_output_path(out, inputs=inputs)
+    check_report_target(out, force=force, command=command)
 
 
 @dataclass
@@ -112,16 +131,19 @@ def analyze(
     from .diagnose.analysis import AnalyzeOptions, analyze_firing
 
     tick = progress or (lambda stage: None)
+    if not (Path(firing_path).exists() or Path(firing_path).is_symlink()):
+        raise FiringFileError("firing file not found; check the path", source=str(firing_path))
     if Path(firing_path).is_dir():
         raise FiringFileError("is a folder, not a firing file; use `srbfdp batch` for a folder of firings",
                               source=str(firing_path))
     timings: dict[str, float] = {}
     t0 = _time.perf_counter()
     out_dir = Path(out) if out is not None else default_report_dir(firing_path)
-    if write:
-        check_target(out_dir, force)
-    tick("reading the design")
     mpath = Path(motor_path) if motor_path else beside_design(firing_path)
+    if write:
+        check_target(out_dir, force, "analyze",
+                     inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path, options_path, *(calibrate_on or [])])
+    tick("reading the design")
     motor = load_motor(mpath)
     tick("reading the firing")
     firing = read(firing_path, reader, motor.ambient_pressure)
@@ -180,9 +202,11 @@ def simulate_to_file(
     if out.suffix.lower() not in (".csv", ".parquet"):
         raise OptionError("the firing must end in .csv or .parquet", field="--out")
     truth_path = out.with_name(out.stem + ".truth.csv")
+    from .io.outputs import check_file_target, check_output_path
+
     for p in (out, truth_path):
-        if p.exists() and not force:
-            raise ReportExistsError("exists already; use --force to replace it", source=str(p))
+        check_output_path(p, inputs=[motor_path], folder=False)
+        check_file_target(p, force=force)
     for name, v in (("--pressure-noise", pressure_noise), ("--thrust-noise", thrust_noise), ("--process-noise", process_noise)):
         if not (0.0 <= v < 0.5):
             raise OptionError(f"must be a fraction between 0 and 0.5, got {v}", field=name)
@@ -227,12 +251,15 @@ def simulate_to_file(
     p_meas = sim.pressure + pressure_noise * float(np.max(sim.pressure)) * rng.standard_normal(sim.time.size)
     f_meas = sim.thrust + thrust_noise * float(np.max(np.abs(sim.thrust))) * rng.standard_normal(sim.time.size)
     firing = Firing(time=sim.time, pressure=p_meas, thrust=f_meas, source=str(out))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_firing(firing, out)
     truth = pd.DataFrame({
         "time_s": sim.time, "hole_area_m2": sim.hole_area, "throat_area_m2": sim.throat_area,
         "pressure_Pa": sim.pressure, "thrust_N": sim.thrust, "thrust_nozzle_N": sim.thrust_nozzle,
         "thrust_hole_N": sim.thrust_hole, "web_m": sim.web,
     })
-    truth.to_csv(truth_path, index=False)
+    from .io.outputs import write_file_atomically
+
+    # the truth first: a firing on disk always has its whole truth file beside it
+    write_file_atomically(truth_path, lambda tmp: truth.to_csv(tmp, index=False), force=force, command="simulate")
+    write_file_atomically(out, lambda tmp: write_firing(firing, tmp, suffix=out.suffix), force=force,
+                          command="simulate")
     return sim, motor, truth_path

@@ -446,10 +446,20 @@ def test_existing_report_kept_without_force_replaced_with_force(capsys, work, co
     assert sorted(p.name for p in report.iterdir()) == ["keep.txt"], "nothing may be added to the old report"
     assert sorted(p.name for p in (work / "reports").iterdir()) == ["firing"], "no temporary folder beside it"
 
+    # --force replaces only a report srbfdp wrote: a folder of the user's is never touched
     rc, _, err = run(capsys, "analyze", firing, "--force")
-    assert rc == 0, f"expected exit 0 with --force, got {rc}: {err}"
-    assert not (report / "keep.txt").exists(), "the old report should be replaced"
-    assert summary_of(report)["schema"] == "srbfdp.summary/1"
+    assert_one_line_error(rc, err, str(Path("reports") / "firing"), "was not written by srbfdp")
+    assert sorted(p.name for p in report.iterdir()) == ["keep.txt"], "the user's folder must be intact"
+
+    (report / "keep.txt").unlink()
+    report.rmdir()
+    rc, _, err = run(capsys, "analyze", firing)
+    assert rc == 0, err
+    first = (report / "summary.json").read_text()
+    rc, _, err = run(capsys, "analyze", firing, "--force")
+    assert rc == 0, f"expected exit 0 with --force on its own report, got {rc}: {err}"
+    assert summary_of(report)["schema"] == "srbfdp.summary/1" and (report / ".srbfdp-report").is_file()
+    assert json.loads(first)["schema"] == "srbfdp.summary/1"
     assert sorted(p.name for p in (work / "reports").iterdir()) == ["firing"], "no temporary or old folder left"
 
 
@@ -461,6 +471,14 @@ def test_simulate_does_not_overwrite_without_force(capsys, work, demo_design):
     assert out.read_text() == "time_s,pressure_Pa\n0,1\n", "the existing firing must be intact"
     assert not (work / "mine.truth.csv").exists()
 
+    # the file is the user's: --force does not replace it either
+    rc, _, err = run(capsys, "simulate", "--motor", demo_design, "--out", out, "--rate", "50", "--force")
+    assert_one_line_error(rc, err, "mine.csv", "was not written by srbfdp")
+    assert out.read_text() == "time_s,pressure_Pa\n0,1\n", "the existing firing must be intact"
+
+    out = work / "sim.csv"
+    rc, _, err = run(capsys, "simulate", "--motor", demo_design, "--out", out, "--rate", "40")
+    assert rc == 0, err
     rc, _, err = run(capsys, "simulate", "--motor", demo_design, "--out", out, "--rate", "50", "--force")
     assert rc == 0, f"expected exit 0 with --force, got {rc}: {err}"
     from srbfdp.io.firing import read_firing
@@ -468,7 +486,8 @@ def test_simulate_does_not_overwrite_without_force(capsys, work, demo_design):
     fi = read_firing(out)
     dt = np.diff(fi.time)
     np.testing.assert_allclose(dt, 1 / 50, rtol=1e-9, atol=1e-12, err_msg="expected the new 50 Hz firing")
-    assert [p.name for p in work.iterdir() if p.name.startswith(".")] == [], "no temporary file left"
+    assert [p.name for p in work.iterdir() if p.name.startswith(".")] == [".srbfdp-files.json"], \
+        "no temporary file left, only the manifest of what srbfdp wrote"
 
 
 # ----------------------------------------------------------------------------- --debug

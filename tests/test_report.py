@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from srbfdp.errors import ReportExistsError
+from srbfdp.io.outputs import OutputError
 from srbfdp.report.decimate import decimate_for_plot, decimate_many
 from srbfdp.report.html import key_numbers, render_html, verdict_text
 from srbfdp.report.plots import analysis_figures
@@ -181,7 +182,7 @@ def test_write_analysis_report_folder(tmp_path, with_thrust):
     got = write_analysis_report(make_result(with_thrust=with_thrust), out)
     assert got == out.absolute(), f"expected {out}, got {got}"
     want = {
-        "summary.json", "index.html", "hole_area.csv", "hole_area.parquet", "thrust.csv", "thrust.parquet",
+        ".srbfdp-report", "summary.json", "index.html", "hole_area.csv", "hole_area.parquet", "thrust.csv", "thrust.parquet",
         "plots/pressure.png", "plots/hole_area.png", "plots/thrust.png", "plots/residuals.png",
     }
     assert file_list(out) == want, f"expected {sorted(want)}, got {sorted(file_list(out))}"
@@ -223,6 +224,7 @@ def _tiny_parts():
         "tables": {"t": pd.DataFrame({"time_s": [0.0, 1.0]})},
         "figures": {"f.png": fig},
         "html": "<html>new</html>",
+        "command": "analyze",
     }
 
 
@@ -241,22 +243,50 @@ def test_existing_report_not_replaced_without_force(tmp_path):
         write_analysis_report(make_result(), out)
 
 
-def test_existing_report_replaced_with_force(tmp_path):
+def test_force_refuses_a_folder_srbfdp_did_not_write(tmp_path):
     out = tmp_path / "rep"
     out.mkdir()
     (out / "old.txt").write_text("old")
+    with pytest.raises(OutputError) as exc:
+        write_report(out, force=True, **_tiny_parts())
+    assert exc.value.exit_code == 2 and "was not written by srbfdp" in str(exc.value), str(exc.value)
+    assert file_list(out) == {"old.txt"} and (out / "old.txt").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"], "nothing may be left beside it"
+
+
+def test_existing_report_replaced_with_force(tmp_path):
+    out = tmp_path / "rep"
+    write_report(out, **{**_tiny_parts(), "summary": {"schema": "srbfdp.summary/1", "x": 1.0}})
+    assert json.loads((out / "summary.json").read_text())["x"] == 1.0
     write_report(out, force=True, **_tiny_parts())
-    assert file_list(out) == {"summary.json", "t.csv", "t.parquet", "plots/f.png", "index.html"}, sorted(file_list(out))
+    assert file_list(out) == {".srbfdp-report", "summary.json", "t.csv", "t.parquet", "plots/f.png", "index.html"}, \
+        sorted(file_list(out))
     assert json.loads((out / "summary.json").read_text())["x"] is None
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"], "old and temporary folders must be gone"
+
+
+def test_force_refuses_an_own_report_with_a_user_file_added(tmp_path):
+    out = tmp_path / "rep"
+    write_report(out, **_tiny_parts())
+    (out / "my_notes.txt").write_text("mine")
+    with pytest.raises(OutputError, match="my_notes.txt"):
+        write_report(out, force=True, **_tiny_parts())
+    assert (out / "my_notes.txt").read_text() == "mine"
+
+
+def test_force_refuses_another_commands_report(tmp_path):
+    out = tmp_path / "rep"
+    write_report(out, **_tiny_parts())
+    with pytest.raises(OutputError, match="srbfdp analyze"):
+        write_report(out, force=True, **{**_tiny_parts(), "command": "predict"})
+    assert json.loads((out / ".srbfdp-report").read_text())["command"] == "analyze"
 
 
 @pytest.mark.parametrize("existing", [False, True])
 def test_failure_leaves_no_partial_report(tmp_path, monkeypatch, existing):
     out = tmp_path / "rep"
     if existing:
-        out.mkdir()
-        (out / "old.txt").write_text("old")
+        write_report(out, **{**_tiny_parts(), "html": "<html>old</html>"})
     parts = _tiny_parts()
 
     def boom(*a, **k):
@@ -267,7 +297,8 @@ def test_failure_leaves_no_partial_report(tmp_path, monkeypatch, existing):
         write_report(out, force=True, **parts)
     names = sorted(p.name for p in tmp_path.iterdir())
     if existing:
-        assert names == ["rep"] and file_list(out) == {"old.txt"}, f"old report must survive, got {names}"
+        assert names == ["rep"] and (out / "index.html").read_text() == "<html>old</html>", \
+            f"old report must survive, got {names}"
     else:
         assert names == [], f"expected no target and no temp folder, got {names}"
 

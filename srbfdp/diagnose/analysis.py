@@ -15,6 +15,7 @@ from ..results import AnalysisResult, Breach, Firing, ThrustDecomposition
 from . import calibration as cal
 from . import faultmode, onset
 from . import reconstruct as rc
+from .plausibility import check_plausibility
 from .._threads import one_blas_thread
 
 
@@ -66,9 +67,12 @@ def check_ignition(firing: Firing, motor: Motor) -> None:
     pa = motor.ambient_pressure
     p_max = float(np.nanmax(p))
     if p_max < max(2.0 * pa, pa + 2.0e5):
+        from .plausibility import check_ignition_hint
+
         raise FiringFileError(
             f"no ignition found: the peak pressure is {p_max / 1e6:.3f} MPa absolute, close to ambient "
-            f"({pa / 1e6:.3f} MPa); check the pressure column and its unit (gauge readings need --pressure-gauge)",
+            f"({pa / 1e6:.3f} MPa); check the pressure column and its unit (gauge readings need --pressure-gauge)"
+            f"{check_ignition_hint(firing, motor, p_max)}",
             source=firing.source, field=firing.columns.get("pressure"),
         )
 
@@ -94,6 +98,7 @@ def analyze_firing(
     if options.method not in ("dynamic", "quasi-steady"):
         raise OptionError(f"unknown method {options.method!r}; use dynamic or quasi-steady", field="--method")
     check_ignition(firing, motor)
+    plausibility_notes = check_plausibility(firing, motor)  # units, clock and gaps against the design
     firing, note = decimate_firing(firing, motor)
     t, p, F = firing.time, firing.pressure, firing.thrust
     window = rc.find_burn_window(t, p, motor.ambient_pressure)
@@ -102,7 +107,7 @@ def analyze_firing(
             f"{options.calibrate_until:g} s is outside the burn ({window.ignition:.3g}-{window.burnout:.3g} s)",
             field="--calibrate-until",
         )
-    notes: list[str] = list(firing.notes) + ([note] if note else [])
+    notes: list[str] = list(firing.notes) + plausibility_notes + ([note] if note else [])
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
     baseline = _baseline(motor, nominal, options, notes)
@@ -271,6 +276,7 @@ def _calibration(firing, motor, window, options, nominal):
         cals = []
         for nf in nominal:
             check_ignition(nf, motor)
+            check_plausibility(nf, motor)  # a nominal firing in the wrong unit must not set the scale
             w = rc.find_burn_window(nf.time, nf.pressure, motor.ambient_pressure)
             cals.append(cal.calibrate(nf.time, nf.pressure, motor, w, thrust=nf.thrust, method=options.method,
                                       whole_burn=True, source=f"nominal firing {nf.source}",

@@ -1,7 +1,8 @@
 """Repairs of a firing's samples that can be made honestly, and refusals of the rest.
 
 Time: exact duplicate rows are dropped; a repeated time stamp with other values, a missing time
-or time going backwards is an error. Channels: runs of at most ``MAX_GAP_SAMPLES`` missing
+or time going backwards is an error; epoch time stamps (over ``EPOCH_MIN_S`` from zero) are counted
+from the first sample when their unit is known, and an error asking for it when not. Channels: runs of at most ``MAX_GAP_SAMPLES`` missing
 values (and at most ``MAX_GAP_FRACTION`` of all samples) are bridged linearly and flagged;
 isolated spikes are found by a Hampel filter and replaced only on request. Every repair is a
 line in ``notes``.
@@ -31,12 +32,53 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, np.flatnonzero(d == -1) - starts
 
 
+#: A time that starts later than this after its clock's zero is an epoch stamp [s]: 1e8 s is
+#: 3.2 years, longer than any logger runs from its own zero; Unix epoch seconds are ~1.7e9 now,
+#: epoch milliseconds ~1.7e12.
+EPOCH_MIN_S = 1.0e8
+#: (lowest value, unit) of epoch clocks written as plain numbers, for the hint: 1e9 s is the year
+#: 2001, and the same instant in ms, us and ns
+_EPOCH_SCALES = ((1e18, "ns"), (1e15, "us"), (1e12, "ms"), (1e9, "s"))
+
+
+def _from_epoch(table: _Table, col: str, raw: np.ndarray, unit: str | None, notes: list[str]) -> np.ndarray:
+    """Epoch time stamps counted from the first sample (unit known), else an error asking for the unit."""
+    from ..units import conversion
+
+    ok = np.flatnonzero(np.isfinite(raw))
+    if not ok.size:
+        return raw
+    first = float(raw[ok[0]])
+    scale = conversion(unit, "time")[0] if unit else 1.0
+    if not abs(first) * scale > EPOCH_MIN_S:
+        return raw
+    if unit is None:
+        guess = next((u for lo, u in _EPOCH_SCALES if abs(first) >= lo), None)
+        looks = (f"they look like epoch time stamps in {'seconds' if guess == 's' else guess} since 1970 "
+                 f"(by their size); give --time-unit {guess}" if guess else
+                 "they look like epoch or clock-count time stamps; give their unit with --time-unit (s, ms, us)")
+        raise FiringFileError(
+            f"the time column has no unit in its header and starts at {first:.10g}, over "
+            f"{EPOCH_MIN_S:.0e} s (3 years) from its zero: {looks}; times are then counted from the first sample",
+            source=table.source,
+            field=col,
+        )
+    notes.append(
+        f"time: column {col!r} holds epoch time stamps ({first:.10g} {unit} at the first sample); "
+        "counted from the first sample"
+    )
+    # subtract in the column's own unit, before scaling, so no digits of the step are lost
+    return raw - first
+
+
 def _clean_time(table: _Table, col: str, unit: str | None, notes: list[str]):
     """Time [s] with exact duplicate rows dropped; returns (time, kept row indices, unit)."""
     raw, kind = _numeric(table, col, time=True)
     if kind:
         notes.append(f"time: column {col!r} is a {kind}")
         unit = "s"
+    else:
+        raw = _from_epoch(table, col, raw, unit, notes)
     t = _to_si(raw, unit, "time")
     bad = ~np.isfinite(t)
     if bad.any():

@@ -104,14 +104,22 @@ def match_columns(
     source: str | None = None,
     roles: Sequence[str] = ("time", "pressure", "thrust"),
     required: Sequence[str] = ("time", "pressure"),
+    frame=None,
 ) -> tuple[dict[str, tuple[str, str | None]], list[str]]:
-    """Like :func:`find_columns`, also returning human-readable notes on the choices made."""
+    """Like :func:`find_columns`, also returning human-readable notes on the choices made.
+
+    Two or more columns that fit a role equally well are an error that names them and the
+    ``--<role>-col`` option, unless ``frame`` (the table, a DataFrame) shows that they hold the
+    same channel in different units (``Pressure (psi)`` and ``Pressure (MPa)`` of one
+    transducer, a time base in ms and in s): then the one with fewest missing values is used.
+    """
     from ..errors import FiringFileError
 
     overrides = dict(overrides or {})
     names = [str(n) for n in names]
     notes: list[str] = []
-    parsed = {n: split_header(n) for n in names}
+    # a repeated header comes back from pandas as "name.1", "name.2": parse it as the header it repeats
+    parsed = {n: split_header(_repeated_of(n, names) or n) for n in names}
     chosen: dict[str, str] = {}
 
     for role in roles:
@@ -135,18 +143,22 @@ def match_columns(
                 cands.append((2, n))
         if not cands:
             continue
+        # a named column whose header unit is of another kind ("Pressure(raw)", "Force (V)") is a
+        # raw or derived channel, not this role, when another candidate has a unit that fits
+        dim = ROLE_DIMENSION[role]
+        fits = [(t, n) for t, n in cands if parsed[n][1] is None or is_unit_of(parsed[n][1], dim)]
+        if fits and len(fits) < len(cands):
+            dropped = [n for t, n in cands if (t, n) not in fits]
+            notes.append(f"{role}: ignored {dropped} (header unit not a {dim} unit)")
+            cands = fits
         best = min(t for t, _ in cands)
         top = [n for t, n in cands if t == best]
-        if best == 2 and len(top) > 1:
-            continue  # several columns only known by their unit: do not guess
-        chosen[role] = top[0]
+        if len(top) > 1:  # several equally good candidates: one channel twice, or the user must say
+            chosen[role] = _one_channel(role, top, parsed, frame, source, notes)
+        else:
+            chosen[role] = top[0]
         if best == 2:
-            notes.append(f"{role}: column {top[0]!r} chosen by its unit alone")
-        if len(top) > 1:
-            notes.append(
-                f"{role}: several candidate columns {top}; used {top[0]!r} "
-                f"(pick another with --{role}-col)"
-            )
+            notes.append(f"{role}: column {chosen[role]!r} chosen by its unit alone")
 
     for role in required:
         if role not in chosen:
@@ -189,6 +201,128 @@ def match_columns(
                 ) from None
         out[role] = (col, header_unit)
     return out, notes
+
+
+#: units a test engineer's logger writes, per dimension: what a unit mix-up is likely to be
+COMMON_UNITS = {
+    "pressure": ("Pa", "kPa", "MPa", "bar", "psi"),
+    "force": ("N", "kN", "lbf", "kgf"),
+    "time": ("s", "ms", "us"),
+}
+
+
+def unit_guesses(value_si: float, unit_read: str | None, role: str, lo: float, hi: float) -> list[str]:
+    """Units in which a value read as ``unit_read`` (None: SI) would lie in ``[lo, hi]`` (SI), best first.
+
+    The value's raw number is ``value_si`` back in ``unit_read``; each of :data:`COMMON_UNITS`
+    other than the one read is tried, and those that land in the range are returned, the one
+    closest to the range's geometric middle first. Offsets (gauge, degrees) are ignored: this
+    is about orders of magnitude.
+    """
+    import math
+
+    dim = ROLE_DIMENSION[role]
+    try:
+        scale_read = conversion(unit_read, dim)[0] if unit_read else 1.0
+    except UnitError:
+        return []
+    if not (math.isfinite(value_si) and value_si > 0 and scale_read > 0):
+        return []
+    raw = value_si / scale_read
+    mid = math.sqrt(lo * hi)
+    out = []
+    for u in COMMON_UNITS[dim]:
+        scale = conversion(u, dim)[0]
+        if math.isclose(scale, scale_read, rel_tol=1e-9):  # the unit read (psig is psi here)
+            continue
+        v = raw * scale
+        if lo <= v <= hi:
+            out.append((abs(math.log(v / mid)), u))
+    return [u for _, u in sorted(out)]
+
+
+def _repeated_of(name: str, names: Sequence[str]) -> str | None:
+    """``"pressure_Pa.1"`` -> ``"pressure_Pa"`` when that header is in ``names`` (pandas' renaming of a repeat)."""
+    m = re.match(r"^(.*)\.(\d+)$", name)
+    return m.group(1) if m and m.group(1) in names else None
+
+
+#: two columns hold the same channel when, converted to SI, they differ nowhere by more than this
+#: fraction of the channel's range: the rounding of one channel exported twice, far below the
+#: independent noise of two transducers (each at least ~0.1 % of range, so their difference
+#: exceeds 0.1 % somewhere in a record of a few hundred samples)
+SAME_CHANNEL_TOL = 1e-3
+
+
+def _si_values(frame, col: str, unit: str | None, role: str):
+    import numpy as np
+    import pandas as pd
+
+    s = frame[col]
+    if isinstance(s, pd.DataFrame):
+        s = s.iloc[:, 0]
+    if pd.api.types.is_bool_dtype(s) or not (
+        pd.api.types.is_numeric_dtype(s) or pd.api.types.is_object_dtype(s) or pd.api.types.is_string_dtype(s)
+    ):
+        return None
+    x = np.array(pd.to_numeric(s, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan))  # a copy
+    if unit is not None:
+        try:
+            scale, offset = conversion(unit, ROLE_DIMENSION[role])
+        except UnitError:
+            return None
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is inf, made NaN below
+            x = x * scale + offset
+    x[~np.isfinite(x)] = np.nan
+    if role == "time":  # the origin of a clock is arbitrary: compare from the first sample
+        ok = np.flatnonzero(np.isfinite(x))
+        if ok.size:
+            x = x - x[ok[0]]
+    return x
+
+
+def _same_channel(xs) -> bool:
+    import numpy as np
+
+    if any(x is None for x in xs):
+        return False
+    both = np.logical_and.reduce([np.isfinite(x) for x in xs])
+    if both.sum() < 2:
+        return False
+    ref = xs[0][both]
+    span = float(np.max(ref) - np.min(ref))
+    if span <= 0:
+        return False
+    return all(float(np.max(np.abs(x[both] - ref))) <= SAME_CHANNEL_TOL * span for x in xs[1:])
+
+
+def _one_channel(role, top, parsed, frame, source, notes) -> str:
+    """The column to use among several that fit ``role`` equally well; else an error naming them."""
+    from ..errors import FiringFileError
+
+    if frame is not None:
+        import numpy as np
+
+        xs = [_si_values(frame, n, parsed[n][1], role) for n in top]
+        if _same_channel(xs):
+            missing = [int(np.isnan(x).sum()) for x in xs]
+            pick = top[int(np.argmin(missing))]
+            notes.append(
+                f"{role}: columns {top} hold the same channel (equal in SI within "
+                f"{SAME_CHANNEL_TOL:.1%} of its range); used {pick!r}"
+            )
+            return pick
+    shown = " and ".join(repr(n) for n in top[:2]) + (f" (and {len(top) - 2} more)" if len(top) > 2 else "")
+    names = [str(n) for n in (frame.columns if frame is not None else top)]
+    if any(_repeated_of(n, names) for n in top):
+        shown += " (a repeated header; the repeat reads as '<name>.1')"
+    differ = "they hold different values" if frame is not None else "the file cannot tell them apart"
+    raise FiringFileError(
+        f"{len(top)} columns fit the {role} equally well: {shown}; {differ}, so "
+        f"the tool will not guess: say which with --{role}-col (e.g. --{role}-col {top[0]!r})",
+        source=source,
+        field=role,
+    )
 
 
 def find_columns(

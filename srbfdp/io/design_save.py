@@ -90,7 +90,8 @@ def design_to_dict(motor: m.Motor) -> dict:
     return out
 
 
-def save_design(motor: m.Motor, path, *, comments: str | None = None, extra: dict | None = None) -> Path:
+def save_design(motor: m.Motor, path, *, comments: str | None = None, extra: dict | None = None,
+                force: bool = False, command: str = "calibrate") -> Path:
     """Write ``motor`` as a YAML design that :func:`load_design` reads back identically.
 
     Parameters
@@ -98,7 +99,9 @@ def save_design(motor: m.Motor, path, *, comments: str | None = None, extra: dic
     motor : Motor
         The design.
     path : str or Path
-        Target ``.yaml`` file (written via a temporary file beside it, then renamed).
+        Target ``.yaml`` file (written via a temporary file beside it, then renamed; an existing
+        file is replaced only with ``force`` and only if srbfdp wrote it, see
+        :func:`srbfdp.io.outputs.write_file_atomically`).
     comments : str, optional
         Text written as ``#`` comment lines at the top.
     extra : dict, optional
@@ -115,10 +118,10 @@ def save_design(motor: m.Motor, path, *, comments: str | None = None, extra: dic
     text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
     if comments:
         text = "".join(f"# {line}\n" if line else "#\n" for line in comments.splitlines()) + text
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-    return path
+    from .outputs import write_file_atomically
+
+    return write_file_atomically(path, lambda tmp: tmp.write_text(text, encoding="utf-8"), force=force,
+                                 command=command)
 
 
 def _plain(x):

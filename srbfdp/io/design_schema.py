@@ -26,7 +26,8 @@ from pydantic import (
 )
 
 from .. import motor as m
-from ..errors import DesignError, UnitError
+from ..errors import DesignError, UnitError, short_repr
+from ..limits import MAX_FINS, MAX_MAP_DIM, MAX_QUANTITY_CHARS, MAX_SEGMENTS, MIN_MAP_DIM
 from ..physics import grain as g
 from ..units import to_si
 
@@ -43,10 +44,21 @@ def _finite(x: float, *, allow_inf: bool = False, what: str = "") -> float:
     return x
 
 
+def _quantity(v, what: str = ""):
+    """``v`` unless it is neither a number nor a short string: what to_si would echo in full."""
+    if isinstance(v, str) and len(v) > MAX_QUANTITY_CHARS:
+        raise ValueError(f"{what}cannot read {short_repr(v)} as a number with a unit "
+                         f"(longer than {MAX_QUANTITY_CHARS} characters)")
+    if v is not None and not isinstance(v, (int, float, str)):
+        raise ValueError(f"{what}expected a number or a string with a unit, got {short_repr(v)}")
+    return v
+
+
 def _si(dimension: str, *, allow_inf: bool = False):
     def convert(v):
         if v is None:
             return v
+        _quantity(v)
         try:
             return _finite(to_si(v, dimension, what="value"), allow_inf=allow_inf)
         except UnitError as exc:
@@ -58,9 +70,10 @@ def _si(dimension: str, *, allow_inf: bool = False):
 def _si_list(dimension: str):
     def convert(v):
         if not isinstance(v, (list, tuple)):
-            raise ValueError("expected a list of numbers")
+            raise ValueError(f"expected a list of numbers, got {short_repr(v)}")
         out = []
         for i, x in enumerate(v):
+            _quantity(x, f"item {i}: ")
             try:
                 out.append(_finite(to_si(x, dimension, what=f"item {i}"), what=f"item {i}: "))
             except UnitError as exc:
@@ -193,9 +206,14 @@ def _lower(v):
     return v.lower() if isinstance(v, str) else v
 
 
+def _geometry_tag(kind) -> str:
+    """The tag of a geometry's ``type`` (bounded: it is echoed in the error of an unknown type)."""
+    return kind.lower() if isinstance(kind, str) and len(kind) <= 60 else short_repr(kind, 60)
+
+
 class BatesSpec(_Strict):
     type: Annotated[Literal["bates"], BeforeValidator(_lower)]
-    segments: int = Field(1, ge=1)
+    segments: int = Field(1, ge=1, le=MAX_SEGMENTS)
     outer_diameter: Length
     core_diameter: Length
     length: Length
@@ -208,15 +226,15 @@ class FinocylSpec(BatesSpec):
     """openMotor's finocyl: fins of full width ``fin_width`` protruding ``fin_length`` beyond the core."""
 
     type: Annotated[Literal["finocyl"], BeforeValidator(_lower)]
-    fin_count: int = Field(ge=0)
+    fin_count: int = Field(ge=0, le=MAX_FINS)
     fin_width: Length = 0.0
     fin_length: Length = 0.0
-    map_dim: int = Field(g.MAP_DIM_DEFAULT, ge=50, le=4000)
+    map_dim: int = Field(g.MAP_DIM_DEFAULT, ge=MIN_MAP_DIM, le=MAX_MAP_DIM)
 
 
 GeometrySpec = Annotated[
     Union[Annotated[BatesSpec, Tag("bates")], Annotated[FinocylSpec, Tag("finocyl")]],
-    Discriminator(lambda v: str(v["type"]).lower() if isinstance(v, dict) and v.get("type") is not None else None),
+    Discriminator(lambda v: _geometry_tag(v.get("type")) if isinstance(v, dict) and v.get("type") is not None else None),
 ]
 
 
@@ -343,7 +361,8 @@ def _suggest(loc: tuple) -> str:
     if tag:
         models = [BatesSpec if tag == "bates" else FinocylSpec]
     valid = sorted({f for mod in models for f in mod.model_fields})
-    close = difflib.get_close_matches(str(loc[-1]), valid, n=1, cutoff=0.6)
+    key = str(loc[-1])
+    close = difflib.get_close_matches(key, valid, n=1, cutoff=0.6) if len(key) <= 100 else []
     if close:
         return f"unknown field; did you mean {close[0]!r}?"
     return f"unknown field; valid fields here: {', '.join(valid)}"
@@ -361,10 +380,18 @@ def _dotted(loc: tuple) -> str:
             continue
         else:
             key = str(part)
-            if not _PLAIN_KEY.match(key):  # an odd key ('', spaces, a newline): quoted, visible, one line
+            if len(key) > 60:  # a key of any length: shown bounded
+                key = short_repr(key, 60)
+            elif not _PLAIN_KEY.match(key):  # an odd key ('', spaces, a newline): quoted, visible, one line
                 key = repr(key)
             out += ("." if out else "") + key
     return out
+
+
+#: pydantic errors whose message does not say what was given: the (bounded) input is added.
+_ECHO_INPUT = {"float_parsing", "float_type", "int_parsing", "int_type", "int_from_float", "int_parsing_size",
+               "greater_than", "greater_than_equal", "less_than", "less_than_equal", "finite_number",
+               "string_type", "bool_type", "bool_parsing", "list_type", "dict_type", "model_type", "literal_error"}
 
 
 def _first_error(exc: ValidationError, source: str) -> DesignError:
@@ -386,8 +413,8 @@ def _first_error(exc: ValidationError, source: str) -> DesignError:
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
         msg = re.sub(r" or instance of \w+", "", msg)
-        if e["type"] in ("float_parsing", "float_type"):
-            msg += f" (got {e.get('input')!r})"
+        if e["type"] in _ECHO_INPUT:
+            msg += f" (got {short_repr(e.get('input'))})"
     more = len(errors) - 1
     if more:
         msg += f" (and {more} more error{'s' if more > 1 else ''})"

@@ -1,7 +1,9 @@
 """YAML text of a design file to a mapping: the loader shared by the YAML schema and openMotor ``.ric``.
 
-:class:`DesignLoader` is PyYAML's SafeLoader with one change, floats as people write them;
-:func:`read_yaml` turns every way the text can fail into one :class:`srbfdp.errors.DesignError`.
+:class:`DesignLoader` is PyYAML's SafeLoader with floats as people write them and bounded work on
+any document (the limits of :mod:`srbfdp.limits`: alias bombs, deep nesting, huge integers);
+:func:`read_design_text` reads a regular file of bounded size; :func:`read_yaml` turns every way
+the text can fail into one :class:`srbfdp.errors.DesignError`.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import re
 import yaml
 
 from ..errors import DesignError
+from ..limits import MAX_DESIGN_BYTES, MAX_YAML_ALIASES, MAX_YAML_DEPTH, MAX_YAML_INT_DIGITS, MAX_YAML_NODES, read_bounded_bytes
 
 _FLOAT_RE = re.compile(
     r"""^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
@@ -22,8 +25,108 @@ _FLOAT_RE = re.compile(
 )
 
 
+class YamlLimitError(yaml.YAMLError):
+    """A YAML document beyond a limit of :mod:`srbfdp.limits` (found while it is composed)."""
+
+    def __init__(self, problem: str, mark=None):
+        super().__init__(problem)
+        self.problem = problem
+        self.problem_mark = mark
+
+
 class DesignLoader(yaml.SafeLoader):
-    """SafeLoader that reads ``4e-05``, ``1e5`` and ``7.0e-3`` as floats (YAML 1.1 wants a dot and a sign)."""
+    """SafeLoader that reads ``4e-05``, ``1e5`` and ``7.0e-3`` as floats (YAML 1.1 wants a dot and a sign),
+    with bounded work on any document: at most :data:`~srbfdp.limits.MAX_YAML_DEPTH` levels of
+    nesting, :data:`~srbfdp.limits.MAX_YAML_ALIASES` aliases and
+    :data:`~srbfdp.limits.MAX_YAML_NODES` nodes with every alias expanded (an alias bomb is
+    refused before anything is built from it), integers of at most
+    :data:`~srbfdp.limits.MAX_YAML_INT_DIGITS` digits.
+
+    It is the pure-Python loader on purpose: the composer is where the limits are counted
+    (libyaml's ``CSafeLoader`` composes in C, out of reach of these checks).
+    """
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._aliases = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_YAML_ALIASES:
+                raise YamlLimitError(f"more than {MAX_YAML_ALIASES} aliases (*name)", self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        self._nodes += 1
+        if self._depth > MAX_YAML_DEPTH:
+            raise YamlLimitError(f"nested deeper than {MAX_YAML_DEPTH} levels", self.peek_event().start_mark)
+        if self._nodes > MAX_YAML_NODES:
+            raise YamlLimitError(f"more than {MAX_YAML_NODES} values", self.peek_event().start_mark)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        if node is not None:
+            check_expanded_size(node)
+        return node
+
+
+def check_expanded_size(root) -> None:
+    """Refuse a composed YAML node graph whose expansion (every alias replaced by what it names)
+    holds more than MAX_YAML_NODES nodes or nests deeper than MAX_YAML_DEPTH, or that refers to
+    itself. Counted with memoisation over the shared nodes, so the work is linear in the text."""
+    memo: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded size, depth)
+    entered: set[int] = set()
+
+    def kids(node):
+        if isinstance(node, yaml.SequenceNode):
+            return node.value
+        if isinstance(node, yaml.MappingNode):
+            return [x for kv in node.value for x in kv]
+        return ()
+
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            entered.discard(key)
+            ks = kids(node)
+            size = 1 + sum(memo[id(k)][0] for k in ks)
+            depth = 1 + max((memo[id(k)][1] for k in ks), default=0)
+            if size > MAX_YAML_NODES:
+                raise YamlLimitError(
+                    f"more than {MAX_YAML_NODES} values once its aliases are expanded (an alias bomb?)", node.start_mark)
+            if depth > MAX_YAML_DEPTH:
+                raise YamlLimitError(f"nested deeper than {MAX_YAML_DEPTH} levels once its aliases are expanded",
+                                     node.start_mark)
+            memo[key] = (size, depth)
+            continue
+        if key in memo:
+            continue
+        entered.add(key)
+        stack.append((node, True))
+        for k in kids(node):
+            if id(k) in entered:
+                raise YamlLimitError("an alias refers to the value that contains it (a recursive structure)",
+                                     k.start_mark)
+            if id(k) not in memo:
+                stack.append((k, False))
+
+
+def _bounded_int(loader, node):
+    digits = len(str(node.value).replace("_", "").lstrip("+-"))
+    if digits > MAX_YAML_INT_DIGITS:
+        raise YamlLimitError(f"an integer of {digits} digits (at most {MAX_YAML_INT_DIGITS})", node.start_mark)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+DesignLoader.add_constructor("tag:yaml.org,2002:int", _bounded_int)
 
 
 DesignLoader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
@@ -41,8 +144,15 @@ def read_yaml(text: str, *, source: str = "", loader=DesignLoader) -> dict:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        problem = getattr(exc, "problem", None) or (str(exc).splitlines() or [type(exc).__name__])[0]
+        if len(problem) > 200:  # PyYAML quotes the offending token (an alias or tag name of any length)
+            problem = problem[:197] + "..."
+        if isinstance(exc, YamlLimitError):
+            raise DesignError(f"the YAML document exceeds a limit: {problem}{where}", source=source) from None
         raise DesignError(f"not a valid YAML file{where}: {problem}", source=source) from None
+    except RecursionError:  # the limits above keep the reader well inside the recursion limit
+        raise DesignError(f"the YAML document is nested too deeply (at most {MAX_YAML_DEPTH} levels)",
+                          source=source) from None
     if data is None:
         raise DesignError("the design file is empty", source=source)
     if not isinstance(data, dict):
@@ -53,16 +163,14 @@ def read_yaml(text: str, *, source: str = "", loader=DesignLoader) -> dict:
     return data
 
 
-def read_design_text(path) -> str:
-    """The text of a design file, or a DesignError that names it."""
+def read_design_text(path, *, limit: int = MAX_DESIGN_BYTES, what: str = "design file", error=DesignError) -> str:
+    """The text of a design file (UTF-8, a regular file of at most ``limit`` bytes), or an ``error``
+    (a DesignError) that names it."""
     from pathlib import Path
 
-    from ..errors import DesignError
-
     path = Path(path)
+    data = read_bounded_bytes(path, error, limit=limit, what=what)
     try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DesignError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError(f"cannot read the file: {exc}", source=str(path)) from None
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"cannot read the file: {exc}", source=str(path)) from None

@@ -1,13 +1,16 @@
-"""Firing files in and out: CSV or Parquet with time, chamber pressure and (optionally) thrust.
+"""Firing files in and out: CSV (plain or compressed), Parquet or Excel with time, chamber pressure and thrust.
 
 Everything is converted to SI float64 at this edge (time [s], absolute pressure [Pa],
 thrust [N]). The reader repairs only what it can repair honestly (short NaN gaps, exact
 duplicate rows, isolated spikes on request), flags the repaired samples and says so in
 ``Firing.notes``; everything else is a :class:`~srbfdp.errors.FiringFileError` that names the
 file, the column and the row. Pre-ignition and post-burnout samples are kept: the analysis
-finds ignition and burnout itself.
+finds ignition and burnout itself. A peak beyond any solid motor (pressure above
+``MAX_PEAK_PRESSURE``, thrust above ``MAX_PEAK_THRUST``) is a unit or column mistake and an error
+that suggests the likely unit; checks against the design follow in
+:mod:`srbfdp.diagnose.plausibility`.
 
-Reading the file into a table is :mod:`.tables`, the repairs and refusals of samples are
+Reading the file into a table is :mod:`.tables` (other formats :mod:`.formats`), the repairs and refusals of samples are
 :mod:`.cleaning`; this module puts channels together into a :class:`~srbfdp.results.Firing`
 and writes one back.
 """
@@ -25,8 +28,9 @@ from ..errors import FiringFileError, OptionError
 from ..results import Firing
 from ..units import SI_UNITS
 from .cleaning import _clean_channel, _clean_time, _spikes
-from .columns import GAUGE_UNITS, ROLE_DIMENSION, find_columns, match_columns
-from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, _numeric, _read_table, _to_si
+from .columns import GAUGE_UNITS, ROLE_DIMENSION, find_columns, match_columns, unit_guesses
+from .formats import read_any_table
+from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, _numeric, _to_si
 
 # Re-exported, so that what was importable from srbfdp.io.firing still is.
 from .cleaning import (  # noqa: F401
@@ -43,6 +47,76 @@ from .cleaning import (  # noqa: F401
 __all__ = ["read_firing", "write_firing", "find_columns", "hampel_spikes"]
 
 MIN_SAMPLES = 10
+
+#: Peak chamber pressure beyond any solid rocket motor [Pa]. Solid motors run at 3-20 MPa, the
+#: hottest tactical designs up to about 70 MPa; 150 MPa is twice that, so a reading above it is a
+#: unit or column mistake (Pa read as psi gives 41 GPa for a 6 MPa motor), not a motor.
+MAX_PEAK_PRESSURE = 150e6
+#: Peak thrust beyond any solid rocket motor [N]: the largest ever fired (five-segment boosters)
+#: give about 16 MN; 50 MN is three times that.
+MAX_PEAK_THRUST = 50e6
+#: Where a real peak lies, to suggest the unit of a reading beyond the bounds above [SI]: a
+#: propellant needs about 0.5 MPa to burn steadily; the thrust of a small motor is a few N.
+PLAUSIBLE_PEAK = {"pressure": (0.5e6, 70e6), "thrust": (1.0, 16e6)}
+
+
+def robust_peak(x: np.ndarray) -> float:
+    """Largest value of ``x`` that holds for 3 of 5 neighbouring samples (a lone glitch is no peak)."""
+    from scipy import ndimage
+
+    x = np.asarray(x, dtype=np.float64)
+    if x.size < 5:
+        return float(np.nanmax(x)) if x.size else float("nan")
+    return float(np.nanmax(ndimage.median_filter(x, size=5, mode="nearest")))
+
+
+def _unit_read(role: str, unit: str | None, overrides) -> str:
+    si = SI_UNITS[ROLE_DIMENSION[role]]
+    if unit is None:
+        return f"taken as {si} (no unit in the header)"
+    if overrides.get(f"{role}_unit"):
+        return f"read in {unit} (--{role}-unit)"
+    return f"read in {unit} (the header unit)"
+
+
+def _check_magnitude(x, role: str, col: str, unit: str | None, overrides, src: str) -> None:
+    """A peak beyond any solid motor is a unit or column mistake: exit 2, suggesting the likely unit."""
+    bound = MAX_PEAK_PRESSURE if role == "pressure" else MAX_PEAK_THRUST
+    peak = robust_peak(x)
+    if not (peak > bound):
+        return
+    lo, hi = PLAUSIBLE_PEAK[role]
+    guesses = unit_guesses(peak, unit, role, lo, hi)
+    what = ("chamber pressures of solid motors stay below ~70 MPa" if role == "pressure"
+            else "the largest solid motors give ~16 MN")
+    hint = (f"the numbers look like {' or '.join(guesses)}: " if guesses else "")
+    if overrides.get(f"{role}_unit"):
+        fix = f"fix --{role}-unit"
+    elif unit is not None:
+        fix = f"fix the header unit or give --{role}-unit"
+    else:
+        fix = f"give --{role}-unit"
+    raise FiringFileError(
+        f"the {role} column {col!r}, {_unit_read(role, unit, overrides)}, peaks at {_si_text(peak, role)}, "
+        f"beyond any solid rocket motor ({what}; the limit here is {_si_text(bound, role)}); "
+        f"{hint}{fix} (or pick another column with --{role}-col)",
+        source=src,
+        field=col,
+    )
+
+
+def _si_text(x: float, role: str) -> str:
+    unit = "Pa" if role == "pressure" else "N"
+    for scale, prefix in ((1e9, "G"), (1e6, "M"), (1e3, "k")):
+        if abs(x) >= scale:
+            return f"{x / scale:.3g} {prefix}{unit}"
+    return f"{x:.3g} {unit}"
+
+
+def unit_assumed(firing: Firing, role: str) -> bool:
+    """Whether the reader took ``role``'s unit as SI because the header named none (and no option did)."""
+    col = firing.columns.get(role)
+    return col is not None and any(f"{role}: column {col!r} has no unit in its header" in n for n in firing.notes)
 
 
 def _unit_notes(role: str, col: str, unit: str | None, notes: list[str]) -> str:
@@ -69,14 +143,16 @@ def read_firing(
     ambient_pressure: float = 101325.0,
     thrust_path=None,
     despike: bool = False,
+    sheet: str | int | None = None,
 ) -> Firing:
     """Read a firing (CSV or Parquet) into SI arrays.
 
     Parameters
     ----------
     path : str or Path
-        CSV (``.csv``, ``.txt``, ``.dat``) or Parquet (``.parquet``, ``.pq``); other suffixes are
-        sniffed (``PAR1`` magic means Parquet).
+        CSV (``.csv``, ``.txt``, ``.dat``), compressed CSV (``.csv.gz``, ``.csv.bz2``, ``.csv.xz``),
+        Parquet (``.parquet``, ``.pq``) or an Excel workbook (``.xlsx``); other suffixes are read by
+        their first bytes, and a suffix that contradicts them is an error (:mod:`.formats`).
     time_col, pressure_col, thrust_col : str, optional
         Exact (case-insensitive) column names that override detection. ``time_col`` and
         ``time_unit`` also apply to ``thrust_path``.
@@ -92,6 +168,8 @@ def read_firing(
         base over the common span of both files.
     despike : bool
         Replace isolated spikes (Hampel filter) by the rolling median and flag them.
+    sheet : str or int, optional
+        The sheet of a workbook, by name or 0-based index; default the first.
 
     Returns
     -------
@@ -115,7 +193,8 @@ def read_firing(
         "time_unit": time_unit, "pressure_unit": pressure_unit, "thrust_unit": thrust_unit,
     }
     notes: list[str] = []
-    table = _read_table(path)
+    table, tnotes = read_any_table(path, sheet=sheet)
+    notes += tnotes
     if len(table.frame) < MIN_SAMPLES:
         raise FiringFileError(
             f"only {len(table.frame)} data rows; a firing needs at least {MIN_SAMPLES} samples",
@@ -126,7 +205,8 @@ def read_firing(
     if thrust_path is not None:
         main_over.pop("thrust_col")
         main_over.pop("thrust_unit")
-    mapping, cnotes = match_columns(table.frame.columns, main_over, source=src, roles=main_roles)
+    mapping, cnotes = match_columns(table.frame.columns, main_over, source=src, roles=main_roles,
+                                    frame=table.frame)
     notes += cnotes
 
     tcol, tunit = mapping["time"]
@@ -146,6 +226,7 @@ def read_firing(
         notes.append(f"pressure: gauge readings ({why}); added ambient {ambient_pressure:g} Pa")
     p, flags = _clean_channel(table, pcol, p, t, rows, "pressure", notes)
     p, flags = _spikes(p, flags, "pressure", pcol, despike, notes)
+    _check_magnitude(p, "pressure", pcol, punit, overrides, src)
 
     f = None
     if thrust_path is not None:
@@ -163,6 +244,7 @@ def read_firing(
         units["thrust"] = _unit_notes("thrust", fcol, funit, notes)
         f, fflags = _clean_channel(table, fcol, f, t, rows, "thrust", notes)
         f, fflags = _spikes(f, fflags, "thrust", fcol, despike, notes)
+        _check_magnitude(f, "thrust", fcol, funit, overrides, src)
         flags = flags | fflags
     else:
         notes.append("no thrust column found: pressure only")
@@ -194,12 +276,14 @@ def read_firing(
 
 def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
     src = str(thrust_path)
-    table = _read_table(thrust_path, what="thrust file")
+    table, tnotes = read_any_table(thrust_path, what="thrust file")
+    sub_table_notes = list(tnotes)
     over = {k: overrides[k] for k in ("time_col", "time_unit", "thrust_col", "thrust_unit")}
     mapping, cnotes = match_columns(
-        table.frame.columns, over, source=src, roles=("time", "thrust"), required=("time", "thrust")
+        table.frame.columns, over, source=src, roles=("time", "thrust"), required=("time", "thrust"),
+        frame=table.frame,
     )
-    sub: list[str] = list(cnotes)
+    sub: list[str] = sub_table_notes + list(cnotes)
     tcol, tunit = mapping["time"]
     tf, rows, tunit = _clean_time(table, tcol, tunit, sub)
     fcol, funit = mapping["thrust"]
@@ -209,6 +293,7 @@ def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
     _unit_notes("time", tcol, tunit, sub)
     f, fflags = _clean_channel(table, fcol, f, tf, rows, "thrust", sub)
     f, fflags = _spikes(f, fflags, "thrust", fcol, despike, sub)
+    _check_magnitude(f, "thrust", fcol, funit, overrides, src)
     notes += [f"thrust file: {n}" for n in sub]
     lo, hi = max(t[0], tf[0]), min(t[-1], tf[-1])
     keep = (t >= lo) & (t <= hi)
@@ -230,14 +315,15 @@ def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
     return t, p, (fi, fcol, unit), flags
 
 
-def write_firing(firing: Firing, path) -> None:
-    """Write a firing as CSV or Parquet (by suffix) with columns ``time_s, pressure_Pa[, thrust_N]``.
+def write_firing(firing: Firing, path, *, suffix: str | None = None) -> None:
+    """Write a firing as CSV or Parquet (by ``suffix``, default the path's) with columns
+    ``time_s, pressure_Pa[, thrust_N]``.
 
     The file is written to a temporary name and moved into place, so a reader never sees
     half a file.
     """
     path = Path(path)
-    suffix = path.suffix.lower()
+    suffix = (suffix or path.suffix).lower()
     if suffix not in CSV_SUFFIXES | PARQUET_SUFFIXES:
         raise OptionError(
             f"cannot tell the format from the suffix {suffix!r}; use .csv or .parquet",

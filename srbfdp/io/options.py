@@ -10,7 +10,8 @@ import difflib
 from pathlib import Path
 from typing import Any
 
-from ..errors import OptionError
+from ..errors import OptionError, short_repr
+from ..limits import MAX_OPTIONS_BYTES, MAX_QUANTITY_CHARS
 from ..units import to_si
 
 #: key in the file -> (field of AnalyzeOptions, how to read it)
@@ -19,14 +20,15 @@ _DETECTOR = {"min_breach_fraction_of_throat", "threshold_sigma"}
 
 
 def _unknown(key: str, known: set[str], source: str, where: str):
-    near = difflib.get_close_matches(key, sorted(known), n=1)
+    near = difflib.get_close_matches(key, sorted(known), n=1) if len(key) <= 100 else []
     hint = f"; did you mean {near[0]!r}?" if near else f"; known: {', '.join(sorted(known))}"
-    raise OptionError(f"unknown key{hint}", source=source, field=f"{where}{key}")
+    shown = key if len(key) <= 60 and key.isprintable() else short_repr(key, 60)
+    raise OptionError(f"unknown key{hint}", source=source, field=f"{where}{shown}")
 
 
 def _number(v, source: str, field: str, lo: float, hi: float) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise OptionError(f"expected a number, got {v!r}", source=source, field=field)
+        raise OptionError(f"expected a number, got {short_repr(v)}", source=source, field=field)
     if not lo <= float(v) <= hi:
         raise OptionError(f"must be between {lo:g} and {hi:g}, got {v}", source=source, field=field)
     return float(v)
@@ -42,7 +44,7 @@ def load_analysis_options(path: str | Path) -> dict[str, Any]:
     from .design_yaml import read_design_text, read_yaml
 
     source = str(path)
-    text = read_design_text(path)
+    text = read_design_text(path, limit=MAX_OPTIONS_BYTES, what="options file", error=OptionError)
     data = read_yaml(text, source=source) if text.strip() else {}
     if not isinstance(data, dict):
         raise OptionError("expected a mapping of option names to values", source=source)
@@ -52,11 +54,15 @@ def load_analysis_options(path: str | Path) -> dict[str, Any]:
             _unknown(str(key), _TOP, source, "")
         if key == "method":
             if value not in ("dynamic", "quasi-steady"):
-                raise OptionError(f"must be dynamic or quasi-steady, got {value!r}", source=source, field="method")
+                raise OptionError(f"must be dynamic or quasi-steady, got {short_repr(value)}", source=source, field="method")
             out["method"] = value
         elif key == "storage_coefficient":
             out["kappa"] = None if value in (None, "gamma") else _number(value, source, "storage_coefficient", 1.0, 2.0)
         elif key == "calibrate_until":
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, str))
+                                      or (isinstance(value, str) and len(value) > MAX_QUANTITY_CHARS)):
+                raise OptionError(f"expected a time such as '2.5 s', got {short_repr(value)}", source=source,
+                                  field="calibrate_until")
             if value is not None:
                 try:
                     out["calibrate_until"] = to_si(value, "time", what="calibrate_until")
@@ -64,7 +70,7 @@ def load_analysis_options(path: str | Path) -> dict[str, Any]:
                     raise OptionError(str(exc), source=source, field="calibrate_until") from None
         elif key == "web_calibration":
             if not isinstance(value, bool):
-                raise OptionError(f"must be true or false, got {value!r}", source=source, field="web_calibration")
+                raise OptionError(f"must be true or false, got {short_repr(value)}", source=source, field="web_calibration")
             out["web_calibration"] = value
         elif key == "detector":
             if not isinstance(value, dict):

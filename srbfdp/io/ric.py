@@ -47,7 +47,8 @@ import numpy as np
 import yaml
 
 from .. import motor as m
-from ..errors import DesignError
+from ..errors import DesignError, short_repr
+from ..limits import MAX_FINS, MAX_GRAINS, MAX_MAP_DIM, MAX_STAR_POINTS, MIN_MAP_DIM, check_count
 from ..physics import grain as g
 from .design import DesignLoader, check_tabs, cstar_from_thermo, read_yaml
 
@@ -81,8 +82,10 @@ def _num(props: dict, key: str, *, source, field, positive=True) -> float:
         raise DesignError(f"missing {key!r}", source=source, field=field)
     try:
         v = float(props[key])
-    except (TypeError, ValueError):
-        raise DesignError(f"{key} must be a number, got {props[key]!r}", source=source, field=f"{field}.{key}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise DesignError(f"{key} must be a number, got {short_repr(props[key])}", source=source, field=f"{field}.{key}") from None
+    if not math.isfinite(v):
+        raise DesignError(f"{key} must be a finite number, got {v}", source=source, field=f"{field}.{key}")
     if positive and not v > 0:
         raise DesignError(f"{key} must be > 0, got {v:g}", source=source, field=f"{field}.{key}")
     return v
@@ -97,7 +100,7 @@ def _grain_curve(i: int, grain: dict, *, source):
     if kind not in SUPPORTED_GRAINS:
         hint = " (a DXF core)" if kind == "Custom Grain" else ""
         raise DesignError(
-            f"grain {i + 1}: type {kind!r}{hint} is not supported yet; supported: {', '.join(SUPPORTED_GRAINS)}",
+            f"grain {i + 1}: type {short_repr(kind)}{hint} is not supported yet; supported: {', '.join(SUPPORTED_GRAINS)}",
             source=source,
             field=field + ".type",
         )
@@ -121,10 +124,11 @@ def _grain_curve(i: int, grain: dict, *, source):
         web, area, v0 = g.end_burner_curve(D, L)
         return web, area, v0, f"End Burner D {mm(D)} mm L {mm(L)} mm", lambda R: g.end_burner_burn_area(R, D, L)
     inh_raw = props.get("inhibitedEnds", "Neither")
-    inh = _INHIBITED.get(inh_raw.lower() if isinstance(inh_raw, str) else inh_raw)
+    inh = _INHIBITED.get(inh_raw.lower() if isinstance(inh_raw, str) else inh_raw) if isinstance(inh_raw, (str, int)) else None
     if inh is None:
-        raise DesignError(f"inhibitedEnds {inh_raw!r} is not Neither, Top, Bottom or Both", source=source, field=pf + ".inhibitedEnds")
-    map_dim = int(props.get("mapDim", g.MAP_DIM_DEFAULT))
+        raise DesignError(f"inhibitedEnds {short_repr(inh_raw)} is not Neither, Top, Bottom or Both", source=source, field=pf + ".inhibitedEnds")
+    map_dim = check_count(props.get("mapDim", g.MAP_DIM_DEFAULT), field=pf + ".mapDim", lo=MIN_MAP_DIM, hi=MAX_MAP_DIM,
+                          error=DesignError, source=source)
     head = f"{kind} D {mm(D)} mm L {mm(L)} mm"
     exact = None
     if kind in ("BATES", "Finocyl", "Moon Burner", "Rod and Tube"):
@@ -136,15 +140,14 @@ def _grain_curve(i: int, grain: dict, *, source):
         desc = f"BATES D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm"
         exact = lambda R: g.bates_burn_area(R, D, dc, L, 1, inh)  # noqa: E731
     elif kind == "Finocyl":
-        nf = int(props.get("numFins", 0))
+        nf = check_count(props.get("numFins", 0), field=pf + ".numFins", lo=0, hi=MAX_FINS, error=DesignError, source=source)
         fw = num("finWidth", positive=nf > 0)
         fl = num("finLength", positive=nf > 0)
         web, area, v0 = g.finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim)
         desc = f"Finocyl D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm {nf} fins {mm(fw)} x {mm(fl)} mm"
     elif kind == "Star Grain":
-        n = int(num("numPoints"))
-        if n < 1:
-            raise DesignError(f"numPoints must be >= 1, got {props['numPoints']!r}", source=source, field=pf + ".numPoints")
+        num("numPoints")  # present and a number
+        n = check_count(props["numPoints"], field=pf + ".numPoints", lo=1, hi=MAX_STAR_POINTS, error=DesignError, source=source)
         pl, pw = num("pointLength"), num("pointWidth")
         web, area, v0 = g.star_curve(D, L, n, pl, pw, 1, inh, map_dim=map_dim)
         desc = f"{head} {n} points {mm(pl)} mm long, {mm(pw)} mm wide"
@@ -209,9 +212,16 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
     grains = body.get("grains") or []
     if not grains:
         raise DesignError("the motor has no grains", source=src, field="data.grains")
+    if not isinstance(grains, list):
+        raise DesignError(f"expected a list of grains, got {short_repr(grains)}", source=src, field="data.grains")
+    if len(grains) > MAX_GRAINS:
+        raise DesignError(f"{len(grains)} grains; at most {MAX_GRAINS} are read", source=src, field="data.grains")
     # mapDim is a motor-wide openMotor setting
     cfg = body.get("config") or {}
-    map_dim = int(cfg.get("mapDim", g.MAP_DIM_DEFAULT))
+    if not isinstance(cfg, dict):
+        raise DesignError(f"expected a mapping, got {short_repr(cfg)}", source=src, field="data.config")
+    map_dim = check_count(cfg.get("mapDim", g.MAP_DIM_DEFAULT), field="data.config.mapDim", lo=MIN_MAP_DIM,
+                          hi=MAX_MAP_DIM, error=DesignError, source=src)
     curves, v0, descs, exact = [], 0.0, [], []
     for i, gr in enumerate(grains):  # loop over a few grains
         if isinstance(gr, dict) and isinstance(gr.get("properties"), dict):
@@ -281,13 +291,16 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
                     field=f"data.propellant.tabs[{i}].{key}",
                 )
     law = m.BurnRateLaw(check_tabs(tabs, source=src, field="data.propellant.tabs"))
+    pname = prop.get("name") or ""
+    if isinstance(pname, bool) or not isinstance(pname, (str, int, float)):
+        raise DesignError(f"expected a name, got {short_repr(pname)}", source=src, field="data.propellant.name")
     propellant = m.Propellant(
         density=rho,
         burn_rate=law,
         cstar=ric_cstar(first),
         gamma=float(first["k"]),
         flame_temperature=float(first["t"]),
-        name=str(prop.get("name", "")),
+        name=str(pname),
     )
     amb = float(cfg.get("ambPressure", 101325.0))
     path = Path(source) if source else None

@@ -8,6 +8,8 @@ its first data row, so that every later error can name the line.
 
 from __future__ import annotations
 
+import csv
+import io
 import re
 import warnings
 from dataclasses import dataclass
@@ -17,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import FiringFileError
+from ..limits import MAX_COLUMNS, MAX_HEADER_BYTES, check_regular_file, describe_bytes
 from ..units import conversion
 from .columns import ROLE_DIMENSION
 
@@ -91,7 +94,40 @@ def _sniff_csv(path: Path, src: str) -> dict:
     decimal = "."
     if sep != "," and any(re.search(r"\d,\d", ln) for ln in sample):
         decimal = ","
+    _check_header_width(path, src, skip, sep, encoding)
     return {"sep": sep, "decimal": decimal, "skiprows": skip, "encoding": encoding}
+
+
+def _check_header_width(path: Path, src: str, skip: int, sep: str, encoding: str) -> None:
+    """Refuse a header line of more than MAX_COLUMNS names (or longer than MAX_HEADER_BYTES) before
+    the table is parsed: only the head of the file is read."""
+    with open(path, "rb") as fh:
+        head = fh.read(MAX_HEADER_BYTES + 1)
+    full = len(head) > MAX_HEADER_BYTES
+    lines = head[:MAX_HEADER_BYTES].decode(encoding, errors="replace").splitlines(keepends=True)
+    if skip >= len(lines):
+        return
+    line = lines[skip]
+    cut = full and skip == len(lines) - 1 and not line.endswith(("\n", "\r"))
+    if cut and (line.count(sep) if sep != r"\s+" else len(line.split())) < MAX_COLUMNS:
+        raise FiringFileError(
+            f"the header line runs past the first {describe_bytes(MAX_HEADER_BYTES)} of the file; "
+            f"a firing file has a header of at most {MAX_COLUMNS} column names",
+            source=src,
+        )
+    if sep == r"\s+":
+        width = len(line.split())
+    else:
+        try:  # quoted names may hold the separator
+            width = len(next(csv.reader(io.StringIO(line.rstrip("\r\n")), delimiter=sep), []))
+        except csv.Error:  # a field past csv's size limit, a NUL
+            width = line.count(sep) + 1
+    if width > MAX_COLUMNS:
+        raise FiringFileError(
+            f"the header line has {'at least ' if cut else ''}{width} column names, more than the limit of {MAX_COLUMNS}; "
+            "is it a firing file (time, pressure, thrust columns)?",
+            source=src,
+        )
 
 
 def _read_csv(path: Path, src: str) -> _Table:
@@ -122,7 +158,21 @@ def _read_csv(path: Path, src: str) -> _Table:
     return _Table(frame, src, first_line=opts["skiprows"] + 2)
 
 
+def _parquet_width(path: Path) -> int | None:
+    """Columns of a Parquet file from its footer, or None when the footer does not read."""
+    try:
+        import pyarrow.parquet as pq
+
+        return len(pq.read_schema(path).names)
+    except Exception:  # not readable: pd.read_parquet says why below
+        return None
+
+
 def _read_parquet(path: Path, src: str) -> _Table:
+    width = _parquet_width(path)
+    if width is not None and width > MAX_COLUMNS:
+        raise FiringFileError(f"the file has {width} columns, more than the limit of {MAX_COLUMNS}; "
+                              "is it a firing file (time, pressure, thrust columns)?", source=src)
     try:
         frame = pd.read_parquet(path)
     except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
@@ -139,11 +189,8 @@ def _read_parquet(path: Path, src: str) -> _Table:
 def _read_table(path, what: str = "firing file") -> _Table:
     path = Path(path)
     src = str(path)
-    if not path.exists():
-        raise FiringFileError(f"{what} not found; check the path", source=src)
-    if path.is_dir():
-        raise FiringFileError(f"{what} is a folder, not a file", source=src)
-    if path.stat().st_size == 0:
+    st = check_regular_file(path, FiringFileError, what=what)  # missing, a folder, a device or a FIFO
+    if st.st_size == 0:
         raise FiringFileError("the file is empty; expected a header line and data rows", source=src)
     table = _read_parquet(path, src) if _kind(path) == "parquet" else _read_csv(path, src)
     names = list(table.frame.columns)

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConvergenceError, OptionError, SrbfdpError
+from ..limits import MAX_CUTOFFS, MAX_HORIZON_S, MAX_SAMPLES, check_count, check_forecast_budget
 from ..motor import Motor
 from ..results import AnalysisResult, Firing
 from . import growth, posterior as po, scoring
@@ -377,14 +378,40 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
     from ..pipeline import beside_design, check_target, default_report_dir, load_motor, read
 
     tt = _time.perf_counter()
-    out_dir = Path(out) if out is not None else default_report_dir(firing_path)
-    if write:
-        check_target(out_dir, force)
+    out_dir = Path(out) if out is not None else default_report_dir(firing_path, "predict")
     if model not in MODELS:
         raise OptionError(f"unknown model {model!r}; use one of {', '.join(MODELS)}", field="--model")
+    # bounded work: the limits of srbfdp.limits, checked before anything is read or allocated
+    samples = check_count(samples, field="--samples", lo=10, hi=MAX_SAMPLES, error=OptionError)
+    for flag, value in (("--horizon", horizon), ("--to", to), ("--replay", replay)):
+        if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise OptionError(f"must be a finite time, got {value!r}", field=flag)
+    for flag, value in (("--horizon", horizon), ("--replay", replay)):
+        if value is not None and not value > 0:
+            raise OptionError(f"must be positive, got {value!r}", field=flag)
+    step = forecast.__kwdefaults__["dt"]  # the forecast's time step [s]
+    if horizon is not None:
+        if horizon > MAX_HORIZON_S:
+            raise OptionError(f"{horizon:g} s is longer than the limit of {MAX_HORIZON_S:g} s", field="--horizon")
+        check_forecast_budget(samples, horizon, step, field="--samples", error=OptionError)
     mpath = Path(motor_path) if motor_path else beside_design(firing_path)
+    if write:
+        check_target(out_dir, force, "predict", inputs=[firing_path, mpath, getattr(reader, "thrust_path", None)])
     motor = load_motor(mpath)
     firing = read(firing_path, reader, motor.ambient_pressure)
+    if to is not None:  # the span past the earliest cut-off, now that the data's clock is known
+        first = (float(firing.time[0]) if replay is not None else min(at_list) if at_list
+                 else float(firing.time[-1]) if at is None else float(at))
+        if to - first > MAX_HORIZON_S:
+            raise OptionError(f"{to:g} s is {to - first:g} s past the cut-off ({first:g} s), longer than the limit "
+                              f"of {MAX_HORIZON_S:g} s", field="--to")
+        if to > first:
+            check_forecast_budget(samples, to - first, step, field="--samples", error=OptionError)
+    if replay is not None:
+        span = (float(firing.time[-1]) if to is None else min(float(to), float(firing.time[-1]))) - float(firing.time[0])
+        if span / replay > MAX_CUTOFFS:
+            raise OptionError(f"steps of {replay:g} s over {span:g} s of data give more than {MAX_CUTOFFS} cut-offs; "
+                              "choose a longer step", field="--replay")
     timings = {"read_s": _time.perf_counter() - tt}
     full = None
     need_full = replay is not None or (at is not None and at < firing.time[-1] - 1e-9) or bool(at_list)
@@ -464,7 +491,8 @@ def write_prediction_report(run: PredictRun, out_dir, *, force: bool = False, in
     name = Path(run.firing.source).name if run.firing.source else run.motor.name
     html = render_html(f"srbfdp prediction: {name}", summary, pngs, summary.get("inputs", {}),
                        summary.get("versions", {}), tables)
-    return write_report(out_dir, summary=summary, tables=tables, figures=pngs, html=html, force=force)
+    return write_report(out_dir, summary=summary, tables=tables, figures=pngs, html=html, command="predict",
+                        force=force)
 
 
 def print_prediction(run: PredictRun, console) -> None:

@@ -1,9 +1,10 @@
-"""Write a report folder atomically (CONTRACT.md, 'Report folder').
+"""Write a report folder atomically, with its ownership marker.
 
 Everything goes into a temporary folder beside the target (same parent, so the final move is
 a rename on one file system) and is moved into place at the end. An existing report is kept
-unless ``force``; with ``force`` the old one is renamed aside, the new one moved in, and only
-then the old one deleted. A crash never leaves no report nor half a report.
+unless ``force``, and even then only a report this command wrote is replaced
+(:mod:`srbfdp.io.outputs`): the old one is renamed aside, the new one moved in, and only then
+the old one deleted. A crash never leaves no report nor half a report.
 """
 
 from __future__ import annotations
@@ -11,17 +12,14 @@ from __future__ import annotations
 import json
 import os
 import re
-import secrets
 import shutil
 import sys
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
-from ..errors import ReportExistsError
 from .summary import json_safe
 
 if TYPE_CHECKING:
@@ -30,26 +28,6 @@ if TYPE_CHECKING:
     from ..results import AnalysisResult
 
 __all__ = ["write_report", "write_analysis_report"]
-
-
-def _exists(p: Path) -> bool:
-    return p.exists() or p.is_symlink()
-
-
-def _remove(p: Path) -> None:
-    if p.is_dir() and not p.is_symlink():
-        shutil.rmtree(p, ignore_errors=True)
-    else:
-        try:
-            p.unlink()
-        except FileNotFoundError:
-            pass
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _close(fig: Any) -> None:
@@ -154,6 +132,7 @@ def write_report(
     tables: Mapping[str, pd.DataFrame],
     figures: Mapping[str, "Figure | bytes"],
     html: str | None,
+    command: str,
     force: bool = False,
 ) -> Path:
     """Write a report folder atomically and return its path.
@@ -170,32 +149,24 @@ def write_report(
         Each saved as ``plots/<name>``; figures are closed once saved.
     html : str or None
         Written as ``index.html`` when given.
+    command : str
+        The command that writes it (``analyze``, ``predict``, ``track``), recorded in the
+        ownership marker :data:`~srbfdp.io.outputs.REPORT_MARKER`.
     force : bool
-        Replace an existing folder. Without it an existing folder raises
+        Replace an existing folder, and only one this command wrote and nobody changed since
+        (:func:`~srbfdp.io.outputs.check_report_target`). Without it an existing folder raises
         :class:`~srbfdp.errors.ReportExistsError` before anything is written.
     """
+    from .. import __version__
+    from ..io.outputs import check_report_target, make_temp_report_dir, replace_report_dir, report_marker
+
     out = Path(out_dir).absolute()
-    if _exists(out) and not force:
-        raise ReportExistsError("report folder exists already; use --force to replace it", source=str(out_dir))
-    parent = out.parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    check_report_target(out, force=force, command=command)
+    tmp = make_temp_report_dir(out)
     try:
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0o700; a report is an ordinary folder
         _write_contents(tmp, summary, tables, figures, html)
-        if _exists(out):
-            if not force:  # appeared while we were writing
-                raise ReportExistsError("report folder exists already; use --force to replace it", source=str(out_dir))
-            old = parent / f".{out.name}.old-{secrets.token_hex(4)}"
-            os.replace(out, old)
-            try:
-                os.replace(tmp, out)
-            except BaseException:
-                os.replace(old, out)  # put the old report back
-                raise
-            _remove(old)
-        else:
-            os.replace(tmp, out)
+        report_marker(tmp, command, __version__)
+        replace_report_dir(tmp, out, force=force, command=command)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -209,10 +180,11 @@ def write_analysis_report(
     versions: dict | None = None,
 ) -> Path:
     """Build tables, ``summary.json``, plots and ``index.html`` from an analysis and write them."""
-    out = Path(out_dir)
-    if _exists(out.absolute()) and not force:  # fail before spending time on plots
-        raise ReportExistsError("report folder exists already; use --force to replace it", source=str(out_dir))
+    from ..io.outputs import check_report_target
     from .html import render_html
+
+    out = Path(out_dir)
+    check_report_target(out, force=force, command="analyze")  # fail before spending time on plots
     from .plots import analysis_figures
     from .summary import analysis_summary
     from .tables import analysis_tables
@@ -229,4 +201,4 @@ def write_analysis_report(
         summary.get("versions", {}),
         tables,
     )
-    return write_report(out, summary=summary, tables=tables, figures=pngs, html=html, force=force)
+    return write_report(out, summary=summary, tables=tables, figures=pngs, html=html, command="analyze", force=force)
