@@ -45,7 +45,7 @@ PANDAS = textwrap.dedent("""
 ANALYZE = textwrap.dedent("""
     import resource, sys, time, json
     t0 = time.perf_counter()
-    from srbfdp.pipeline import analyze
+    from srbfdp.commands.analyze import analyze
     t1 = time.perf_counter()
     run = analyze(sys.argv[1], motor_path=sys.argv[2], out=sys.argv[3], force=True)
     t2 = time.perf_counter()

@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from srbfdp import batch
-from srbfdp.pipeline import simulate_to_file
+from srbfdp.commands.batch.run import run_batch
+from srbfdp.commands.simulate import simulate_to_file
 
 DEMO = Path(__file__).resolve().parents[1] / "configs" / "subscale-demo.yaml"
 
@@ -44,7 +44,7 @@ def make_campaign(root: Path, n: int, rate: float, distinct: int = 6) -> None:
 
 def timed(label: str, **kw) -> float:
     t0 = time.perf_counter()
-    run = batch.run_batch(kw.pop("root"), force=True, **kw)
+    run = run_batch(kw.pop("root"), force=True, **kw)
     dt = time.perf_counter() - t0
     c = run.counts()
     print(f"{label:<28} {dt:7.2f} s   ({c['ok']} ok, {c['error']} failed, {c['breach']} breaches)", flush=True)
@@ -62,7 +62,7 @@ def main(n: int = 20, rate: float = 1000.0) -> None:
         t1 = timed("--jobs 1 (this process)", root=root, out=out, jobs=1)
         t2 = timed("--jobs 2 (process pool)", root=root, out=out, jobs=2)
         t0 = time.perf_counter()
-        batch.run_batch(root, out=out, jobs=2)
+        run_batch(root, out=out, jobs=2)
         print(f"{'--jobs 2, all unchanged':<28} {time.perf_counter() - t0:7.2f} s", flush=True)
         try:
             import distributed

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from srbfdp.model.ldpm import FaultSpec, simulate
-from srbfdp.pipeline import load_motor
-from srbfdp.prognose.run import predict_firing
+from srbfdp.commands.common import load_motor
+from srbfdp.prognose.predict import predict_firing
 from srbfdp.results import Firing
 
 DESIGN = Path(__file__).resolve().parents[1] / "configs" / "subscale-demo.yaml"

@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_track.py``. Prints the wall time of the core
 (:func:`srbfdp.inference.track.track`: burn window, Eq. 20 terms, windowed inference, change
-test) and of the whole command (:func:`srbfdp.commands_infer.run_track`: read the CSV, track,
+test) and of the whole command (:func:`srbfdp.commands.track.run_track`: read the CSV, track,
 write the report folder with its plots).
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srbfdp.commands_infer import run_track
+from srbfdp.commands.track import run_track
 from srbfdp.inference.track import track
 from srbfdp.io.design import load_design
 from srbfdp.io.firing import write_firing

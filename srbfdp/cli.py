@@ -1,4 +1,4 @@
-"""The ``srbfdp`` command line: parse, call :mod:`srbfdp.pipeline`, print with rich.
+"""The ``srbfdp`` command line: parse, call :mod:`srbfdp.commands.common`, print with rich.
 
 Errors are mapped to exit codes in one place, :func:`main`: a domain error prints one line on
 stderr and exits 2 (bad input or usage) or 1 (internal); ``--debug`` shows the traceback.
@@ -6,7 +6,6 @@ stderr and exits 2 (bad input or usage) or 1 (internal); ``--debug`` shows the t
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -43,7 +42,7 @@ DespikeOpt = Annotated[bool, typer.Option("--despike", help="Replace isolated DA
 
 
 def _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, gauge, thrust_file, despike):
-    from .pipeline import ReaderOptions
+    from .commands.common import ReaderOptions
 
     return ReaderOptions(
         time_col=time_col, pressure_col=pressure_col, thrust_col=thrust_col, time_unit=time_unit,
@@ -118,7 +117,7 @@ def validate(motor: Annotated[Path, typer.Argument(help="Motor design file (.yam
     Example: srbfdp validate configs/subscale-demo.yaml
     """
     from .io.design import describe_design
-    from .pipeline import load_motor
+    from .commands.common import load_motor
 
     m = load_motor(motor)
     print(describe_design(m))
@@ -147,7 +146,7 @@ def simulate(
 
     Example: srbfdp simulate --motor configs/subscale-demo.yaml --out fw.csv --fault port_closure --onset 3 --delay 0.5 --erosion-rate 4mm/s
     """
-    from .pipeline import simulate_to_file
+    from .commands.simulate import simulate_to_file
 
     spec = None
     if fault is not None:
@@ -191,7 +190,7 @@ def analyze(
 
     Example: srbfdp analyze sample_firings/forward_breach.csv
     """
-    from .pipeline import analyze as run_analyze
+    from .commands.analyze import analyze as run_analyze
 
     if calibrate_on and calibrate_until:
         raise OptionError("use either --calibrate-on or --calibrate-until, not both", field="--calibrate-until")
@@ -202,7 +201,9 @@ def analyze(
             calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, progress=stages,
             options_path=options,
         )
-    _print_analysis(run)
+    from .commands.display import print_analysis
+
+    print_analysis(run, _console())
 
 
 @app.command()
@@ -229,14 +230,15 @@ def batch(
 
     Example: srbfdp batch campaign/ --jobs 4 --out reports --fail-on breach
     """
-    from . import batch as b
+    from .commands.batch.display import BatchProgress, render_table, summary_line
+    from .commands.batch.run import check_fail_on, exit_code, run_batch
 
-    mode = b.check_fail_on(fail_on)
+    mode = check_fail_on(fail_on)
     limit = parse_time(timeout, "--timeout")
     reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, None, despike)
     try:
-        with b.BatchProgress() as shown:
-            run = b.run_batch(
+        with BatchProgress() as shown:
+            run = run_batch(
                 directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
                 calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, options_path=options,
                 on_start=shown.start, on_row=shown.row, timeout=limit,
@@ -244,9 +246,9 @@ def batch(
     except KeyboardInterrupt:  # typer turns it into a silent Exit(130): say it here, once
         print("srbfdp: interrupted; the batch's workers were stopped", file=sys.stderr)
         raise typer.Exit(130) from None
-    _console().print(b.render_table(run))
-    print(b.summary_line(run))
-    code = b.exit_code(run.rows, mode)
+    _console().print(render_table(run))
+    print(summary_line(run))
+    code = exit_code(run.rows, mode)
     if code:
         raise typer.Exit(code)
 
@@ -268,7 +270,7 @@ def track(
     """
     import numpy as np
 
-    from .commands_infer import run_track
+    from .commands.track import run_track
 
     reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
     run = run_track(firing, motor_path=motor, out=out, window=parse_time(window, "--window"), force=force, reader=reader)
@@ -293,7 +295,7 @@ def calibrate(
 
     Example: srbfdp calibrate nominal1.csv nominal2.csv --motor configs/subscale-demo.yaml --out calibrated.yaml
     """
-    from .commands_infer import run_calibrate
+    from .commands.calibrate import run_calibrate
 
     import warnings
 
@@ -333,7 +335,7 @@ def predict(
 
     Example: srbfdp predict sample_firings/forward_breach.csv --at 5s --to 8s
     """
-    from .prognose.run import run_predict
+    from .commands.predict import run_predict
 
     if (horizon is None) == (to is None):
         raise OptionError("give exactly one of --horizon DURATION or --to TIME", field="--to")
@@ -347,7 +349,7 @@ def predict(
     run = run_predict(firing, motor_path=motor, at=at_s, horizon=parse_time(horizon, "--horizon"), to=parse_time(to, "--to"),
                       model=model, samples=samples, out=out, force=force, reader=reader,
                       replay=parse_time(replay, "--replay"), at_list=at_list)
-    from .prognose.run import print_prediction
+    from .commands.display import print_prediction
 
     print_prediction(run, _console())
 
@@ -373,34 +375,6 @@ class _Stages:
         if self.status is not None:
             self.status.__exit__(*exc)
         return False
-
-
-def _print_analysis(run) -> None:
-    from rich.table import Table
-
-    r = run.result
-    b = r.breach
-    c = _console()
-    t = Table(title=f"srbfdp analyze: {Path(r.firing.source).name}", show_header=False)
-    t.add_row("motor", f"{r.motor_name}")
-    t.add_row("burn", f"ignition {r.ignition_s:.3f} s, web burnout {r.burnout_s:.3f} s")
-    if b.detected:
-        t.add_row("verdict", f"CASE BREACH at {b.onset_s:.3f} s" + (f" ({b.site})" if b.site else ""))
-        t.add_row("max hole area", f"{b.max_hole_area_m2 * 1e6:.1f} mm^2 ({b.max_hole_area_m2 / 6.4516e-4:.4f} in^2) at {b.time_of_max_s:.2f} s")
-    else:
-        t.add_row("verdict", "no breach detected")
-    t.add_row("fault mode", f"{r.fault_mode}: {r.fault_mode_reason}")
-    if r.total_impulse_Ns is not None:
-        t.add_row("total impulse", f"{r.total_impulse_Ns:.0f} N s ({r.total_impulse_Ns / 4.4482216:.0f} lbf s)")
-    cal = r.calibration
-    t.add_row("calibration", f"{cal.get('source')}: burn-rate x{cal.get('burn_rate_scale', 1):.4f}, flow x{cal.get('flow_scale', 1):.4f}")
-    if "baseline" in cal:
-        b = cal["baseline"]
-        t.add_row("baseline", f"k(R) {b['correction_range'][0]:.4f}-{b['correction_range'][1]:.4f} over web "
-                              f"{b['web_m'][0] * 1e3:.1f}-{b['web_m'][1] * 1e3:.1f} mm, spread up to {b['spread_max']:.2%}")
-    if run.report is not None:
-        t.add_row("report", str(run.report))
-    c.print(t)
 
 
 def _click_exceptions() -> tuple[tuple[type, ...], tuple[type, ...]]:

@@ -85,9 +85,9 @@ _SHORT = _ShortRepr()
 
 def short_repr(value, limit: int | None = None) -> str:
     """A bounded repr of ``value`` for an error message: at most ``limit`` characters (default
-    :data:`srbfdp.limits.MAX_REPR_CHARS`), whatever its size or nesting."""
+    :data:`srbfdp.io.limits.MAX_REPR_CHARS`), whatever its size or nesting."""
     if limit is None:
-        from .limits import MAX_REPR_CHARS
+        from .io.limits import MAX_REPR_CHARS
 
         limit = MAX_REPR_CHARS
     try:

@@ -1,6 +1,6 @@
 """Shared fixtures: a small simulated firing with its design beside it, and a CLI runner.
 
-The firing is simulated once per session (``srbfdp.pipeline.simulate_to_file``, the subscale
+The firing is simulated once per session (``srbfdp.commands.simulate.simulate_to_file``, the subscale
 demo design at 200 Hz with 0.2 % pressure and 0.3 % thrust noise): about 2 400 rows, so an
 ``analyze`` of it takes about a second.
 """
@@ -43,7 +43,7 @@ def small_firing(tmp_path_factory, demo_design) -> SmallFiring:
 
     Treat the files as read-only; copy them (``copy_firing``) before changing them.
     """
-    from srbfdp.pipeline import simulate_to_file
+    from srbfdp.commands.simulate import simulate_to_file
 
     folder = tmp_path_factory.mktemp("small_firing")
     csv = folder / "demo200.csv"

@@ -2,7 +2,7 @@
 
 They run in the batch's worker processes, which import them by reference, so they live in a
 module of their own (tests/ is on ``sys.path`` under pytest, and the workers get the parent's
-``sys.path``). Each has the signature of :func:`srbfdp.batch_firing.analyze_one`, writes the pid
+``sys.path``). Each has the signature of :func:`srbfdp.commands.batch.firing.analyze_one`, writes the pid
 of every call to ``<firing>.calls`` beside the firing, and misbehaves only for firings whose
 name starts with a marker word; the others are analysed for real.
 """
@@ -14,7 +14,7 @@ import signal
 import time
 from pathlib import Path
 
-from srbfdp.batch_firing import analyze_one
+from srbfdp.commands.batch.firing import analyze_one
 
 
 def calls(firing: str | Path) -> list[int]:

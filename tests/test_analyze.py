@@ -15,7 +15,7 @@ from srbfdp.diagnose.analysis import AnalyzeOptions, analyze_firing
 from srbfdp.io.design import load_design
 from srbfdp.model.ldpm import FaultSpec, simulate
 from srbfdp.motor import Ablation
-from srbfdp.pipeline import ReaderOptions, load_motor, read
+from srbfdp.commands.common import ReaderOptions, load_motor, read
 from srbfdp.results import Firing
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -14,7 +14,7 @@ from srbfdp.diagnose.baseline import learn_baseline
 from srbfdp.diagnose.calibration import web_burn_rate_scale
 from srbfdp.io.design import load_design, parse_design, design_to_dict
 from srbfdp.model.ldpm import FaultSpec, simulate
-from srbfdp.pipeline import load_motor, read
+from srbfdp.commands.common import load_motor, read
 from srbfdp.results import Firing
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -173,7 +173,7 @@ def test_real_firing_with_an_added_breach_and_its_unbreached_sister():
 
 def test_predict_uses_the_designs_baseline(design, true_motor, sister):
     """A design with a learned baseline: the breach hidden by the shape error is found and predicted."""
-    from srbfdp.prognose.run import predict_firing
+    from srbfdp.prognose.predict import predict_firing
 
     with_base = design.with_changes(baseline=learn_baseline([sister], design))
     fault = FaultSpec(true_motor.site("side_wall"), onset=3.0, initial_radius=1e-3, delay=0.5, erosion_rate=1e-3)

@@ -1,6 +1,6 @@
 """``srbfdp batch``: discovery, report names, input hash, isolation, summaries, exit codes, dask.
 
-The campaign folder (built once per module with ``srbfdp.pipeline.simulate_to_file`` from the
+The campaign folder (built once per module with ``srbfdp.commands.simulate.simulate_to_file`` from the
 subscale demo design at 200 Hz): a nominal firing, two breaches in two folders that both hold a
 ``firing.csv`` (port closure, onset 3 s; side wall, onset 4 s) and one broken file.
 """
@@ -15,7 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from srbfdp import batch
+from srbfdp.commands.batch.discover import discover, report_names
+from srbfdp.commands.batch.firing import COLUMNS, analyze_one, input_hash
+from srbfdp.commands.batch.run import check_fail_on, exit_code, run_batch
 from srbfdp.cli import main
 from srbfdp.errors import OptionError
 
@@ -39,7 +41,7 @@ def _read_csv(path: Path) -> list[dict[str, str]]:
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory) -> Path:
-    from srbfdp.pipeline import simulate_to_file
+    from srbfdp.commands.simulate import simulate_to_file
 
     root = tmp_path_factory.mktemp("campaign") / "campaign"
     simulate_to_file(DEMO, root / "nominal" / "n1.csv", rate=200.0, seed=11, **NOISE)
@@ -69,7 +71,7 @@ def first_run(campaign, tmp_path_factory):
 
 
 def test_discover_pairs_designs_and_skips_non_firings(campaign):
-    tasks = batch.discover(campaign)
+    tasks = discover(campaign)
     got = {t.rel: t for t in tasks}
     assert set(got) == set(EXPECTED) | {BROKEN}, f"expected the four firings, got {sorted(got)}"
     assert got["a/firing.csv"].design.name == "firing.yaml", "expected <stem>.yaml first"
@@ -90,16 +92,16 @@ def test_discover_skips_report_folders_and_tables(tmp_path):
     (tmp_path / "old_report" / "summary.json").write_text("{}")
     (tmp_path / "outdir").mkdir()
     (tmp_path / "outdir" / "h.csv").write_text("x")
-    rels = [t.rel for t in batch.discover(tmp_path, out=tmp_path / "outdir")]
+    rels = [t.rel for t in discover(tmp_path, out=tmp_path / "outdir")]
     assert rels == ["f.csv"], f"expected only f.csv, got {rels}"
 
 
 def test_discover_firing_without_design_is_an_error_not_a_guess(tmp_path):
     (tmp_path / "lonely.csv").write_text("time_s,pressure_Pa\n0,1\n")
     (tmp_path / "other.yaml").write_text("name: not-beside\n")
-    (t,) = batch.discover(tmp_path)
+    (t,) = discover(tmp_path)
     assert t.design is None and "no design" in t.design_error, f"expected no design, got {t}"
-    run = batch.run_batch(tmp_path, out=tmp_path / "out", jobs=1)
+    run = run_batch(tmp_path, out=tmp_path / "out", jobs=1)
     (row,) = run.rows
     assert row["status"] == "error" and row["error_type"] == "DesignError", f"got {row}"
     assert "lonely.csv" in row["error"], f"expected the firing named in the error, got {row['error']!r}"
@@ -107,11 +109,11 @@ def test_discover_firing_without_design_is_an_error_not_a_guess(tmp_path):
 
 def test_report_names_never_collide():
     rels = ["a/b/firing.csv", "a/b/firing.parquet", "a__b/firing.csv", "c/firing.csv", "C/firing.csv", "x.csv"]
-    names = batch.report_names(rels)
+    names = report_names(rels)
     assert len({n.casefold() for n in names}) == len(rels), f"expected unique names, got {names}"
     assert names[-1] == "x" and names[3].casefold() != names[4].casefold(), f"got {names}"
-    assert batch.report_names(["a/b/firing.csv"]) == ["a__b__firing"]
-    assert batch.report_names(["a/b/firing.csv", "a/b/firing.parquet"]) == ["a__b__firing_csv", "a__b__firing_parquet"]
+    assert report_names(["a/b/firing.csv"]) == ["a__b__firing"]
+    assert report_names(["a/b/firing.csv", "a/b/firing.parquet"]) == ["a__b__firing_csv", "a__b__firing_parquet"]
 
 
 def test_input_hash_follows_content_options_and_version(tmp_path):
@@ -119,16 +121,16 @@ def test_input_hash_follows_content_options_and_version(tmp_path):
     f.write_bytes(b"time_s,pressure_Pa\n0,1\n")
     d.write_bytes(b"name: x\n")
     opts = {"method": "dynamic", "calibrate_until": None, "reader": {}}
-    h = batch.input_hash(f, d, opts)
+    h = input_hash(f, d, opts)
     moved = tmp_path / "elsewhere"
     moved.mkdir()
     shutil.copy(f, moved / "g.csv"), shutil.copy(d, moved / "motor.yaml")
-    assert batch.input_hash(moved / "g.csv", moved / "motor.yaml", dict(reversed(list(opts.items())))) == h, \
+    assert input_hash(moved / "g.csv", moved / "motor.yaml", dict(reversed(list(opts.items())))) == h, \
         "expected the same hash for the same bytes and options under other names and key order"
-    assert batch.input_hash(f, d, {**opts, "method": "quasi-steady"}) != h, "expected options to enter"
-    assert batch.input_hash(f, d, opts, version="9.9.9") != h, "expected the version to enter"
+    assert input_hash(f, d, {**opts, "method": "quasi-steady"}) != h, "expected options to enter"
+    assert input_hash(f, d, opts, version="9.9.9") != h, "expected the version to enter"
     d.write_bytes(b"name: y\n")
-    assert batch.input_hash(f, d, opts) != h, "expected the design bytes to enter"
+    assert input_hash(f, d, opts) != h, "expected the design bytes to enter"
 
 
 def test_first_run_rows_reports_and_breach_exit(first_run, campaign):
@@ -136,7 +138,7 @@ def test_first_run_rows_reports_and_breach_exit(first_run, campaign):
     assert code == 3, f"expected exit 3 (breach, --fail-on breach), got {code}"
     rows = {r["path"]: r for r in _read_csv(out / "batch_summary.csv")}
     assert set(rows) == set(EXPECTED) | {BROKEN}, f"expected four rows, got {sorted(rows)}"
-    assert list(_read_csv(out / "batch_summary.csv")[0]) == list(batch.COLUMNS), "expected the documented columns"
+    assert list(_read_csv(out / "batch_summary.csv")[0]) == list(COLUMNS), "expected the documented columns"
     doc = json.loads((out / "batch_summary.json").read_text())
     assert doc["schema"] == "srbfdp.batch/1" and len(doc["rows"]) == 4, f"got {doc['schema']}, {len(doc['rows'])} rows"
     assert doc["counts"] == {"ok": 3, "error": 1, "skipped": 0, "breach": 2}, f"got {doc['counts']}"
@@ -174,13 +176,13 @@ def test_second_run_is_incremental_and_exit_codes(first_run, campaign):
     original = design.read_bytes()
     try:
         design.write_bytes(original + b"\n# edited\n")
-        run = batch.run_batch(campaign, out=out, jobs=1)
+        run = run_batch(campaign, out=out, jobs=1)
         st = {r["path"]: r["status"] for r in run.rows}
         assert st == {"nominal/n1.csv": "ok", "a/firing.csv": "skipped", "b/firing.parquet": "skipped",
                       BROKEN: "error"}, f"got {st}"
     finally:
         design.write_bytes(original)
-    run = batch.run_batch(campaign, out=out, jobs=2, force=True)
+    run = run_batch(campaign, out=out, jobs=2, force=True)
     assert [r["status"] for r in run.rows if r["path"] in EXPECTED] == ["ok"] * 3, f"got {run.rows}"
 
 
@@ -191,20 +193,20 @@ def test_out_inside_the_input_folder_is_not_input(campaign, tmp_path):
     shutil.rmtree(root / "b")
     out = root / "results"  # not named "reports"
     assert main(["batch", str(root), "--out", str(out), "--jobs", "1"]) == 0
-    assert sorted(t.rel for t in batch.discover(root)) == ["a/firing.csv", "nominal/n1.csv"], \
+    assert sorted(t.rel for t in discover(root)) == ["a/firing.csv", "nominal/n1.csv"], \
         "expected the report folders (summary.json inside) not taken as firings"
-    run = batch.run_batch(root, out=tmp_path / "elsewhere", jobs=1)
+    run = run_batch(root, out=tmp_path / "elsewhere", jobs=1)
     assert sorted(r["path"] for r in run.rows) == ["a/firing.csv", "nominal/n1.csv"], f"got {[r['path'] for r in run.rows]}"
 
 
 def test_analyze_one_row_is_plain_and_never_raises(tmp_path):
     (tmp_path / "f.csv").write_text("garbage")
     (tmp_path / "f.yaml").write_text("name: [unclosed\n")
-    row = batch.analyze_one(str(tmp_path / "f.csv"), str(tmp_path / "f.yaml"), str(tmp_path / "r"), {"reader": {}})
+    row = analyze_one(str(tmp_path / "f.csv"), str(tmp_path / "f.yaml"), str(tmp_path / "r"), {"reader": {}})
     assert row["status"] == "error" and row["error"], f"expected an error row, got {row}"
-    assert set(row) == set(batch.COLUMNS), f"expected the columns, got {sorted(row)}"
+    assert set(row) == set(COLUMNS), f"expected the columns, got {sorted(row)}"
     assert pickle.loads(pickle.dumps(row)) == row and json.loads(json.dumps(row)) == row, "expected a plain dict"
-    row = batch.analyze_one(str(tmp_path / "missing.csv"), str(tmp_path / "f.yaml"), str(tmp_path / "r"), {})
+    row = analyze_one(str(tmp_path / "missing.csv"), str(tmp_path / "f.yaml"), str(tmp_path / "r"), {})
     assert row["status"] == "error" and row["error_type"] == "FileNotFoundError", f"got {row}"
 
 
@@ -218,19 +220,19 @@ def test_exit_code_rules():
         ([br, er], "breach", 3), ([br], "error", 0), ([br, er], "error", 4), ([br, er], "never", 0), ([], "error", 0),
     ]
     for rows, mode, want in cases:
-        assert batch.exit_code(rows, mode) == want, f"{mode} on {rows}: expected {want}"
+        assert exit_code(rows, mode) == want, f"{mode} on {rows}: expected {want}"
     with pytest.raises(OptionError):
-        batch.check_fail_on("sometimes")
+        check_fail_on("sometimes")
     assert main(["batch", ".", "--fail-on", "sometimes"]) == 2, "expected a usage error"
 
 
 def test_bad_options_fail_before_work(tmp_path):
     with pytest.raises(OptionError, match="does not exist"):
-        batch.run_batch(tmp_path / "nope", out=tmp_path / "o")
+        run_batch(tmp_path / "nope", out=tmp_path / "o")
     with pytest.raises(OptionError, match="executor"):
-        batch.run_batch(tmp_path, out=tmp_path / "o", executor="slurm")
+        run_batch(tmp_path, out=tmp_path / "o", executor="slurm")
     with pytest.raises(OptionError, match="at least 1"):
-        batch.run_batch(tmp_path, out=tmp_path / "o", jobs=0)
+        run_batch(tmp_path, out=tmp_path / "o", jobs=0)
 
 
 def test_dask_missing_is_a_clear_option_error(tmp_path, monkeypatch):
@@ -238,7 +240,7 @@ def test_dask_missing_is_a_clear_option_error(tmp_path, monkeypatch):
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     with pytest.raises(OptionError, match=r"pip install 'srbfdp\[dask\]'"):
-        batch.run_batch(tmp_path, out=tmp_path / "o", executor="dask")
+        run_batch(tmp_path, out=tmp_path / "o", executor="dask")
 
 
 def test_dask_local_cluster_gives_the_same_rows(first_run, campaign, tmp_path):

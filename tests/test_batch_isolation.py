@@ -19,8 +19,9 @@ from pathlib import Path
 import pytest
 
 import isolation_helpers as helpers
-from srbfdp import batch
-from srbfdp.batch_pool import Failure, death_cause, run_supervised
+from srbfdp.commands.batch.display import summary_line
+from srbfdp.commands.batch.run import exit_code, run_batch
+from srbfdp.commands.batch.pool import Failure, death_cause, run_supervised
 from srbfdp.cli import main
 
 TESTS = Path(__file__).resolve().parent
@@ -50,7 +51,9 @@ def _gone(pids, within: float = 5.0) -> bool:
 
 def _with_fn(monkeypatch, fn) -> None:
     """Make the CLI's batch run ``fn`` per firing."""
-    monkeypatch.setattr(batch, "run_batch", functools.partial(batch.run_batch, fn=fn))
+    from srbfdp.commands.batch import run as batch_run
+
+    monkeypatch.setattr(batch_run, "run_batch", functools.partial(run_batch, fn=fn))
 
 
 def _rows(out: Path) -> tuple[dict, dict[str, dict]]:
@@ -110,7 +113,7 @@ def test_a_firing_over_the_timeout_is_stopped_and_the_others_finish(copy_firing,
 
 def test_timeout_applies_with_one_job_too(copy_firing, tmp_path):
     root = _campaign(copy_firing, "raises", "slow", n_ok=0)  # neither is analysed: no time is spent but the limit
-    run = batch.run_batch(root, out=tmp_path / "r", jobs=1, timeout=2.0, fn=helpers.misbehave)
+    run = run_batch(root, out=tmp_path / "r", jobs=1, timeout=2.0, fn=helpers.misbehave)
     st = {r["path"]: (r["status"], r["error_type"]) for r in run.rows}
     assert st == {"raises.csv": ("error", "RuntimeError"), "slow.csv": ("error", "Timeout")}, f"got {st}"
     assert 2.0 <= run.rows[1]["elapsed_s"] < 10, f"expected the time it ran, got {run.rows[1]['elapsed_s']}"
@@ -119,13 +122,13 @@ def test_timeout_applies_with_one_job_too(copy_firing, tmp_path):
 
 def test_a_clean_campaign_is_all_ok_and_leaves_no_process(copy_firing, tmp_path):
     root = _campaign(copy_firing)
-    run = batch.run_batch(root, out=tmp_path / "r", jobs=2, timeout=60.0, fn=helpers.misbehave)
+    run = run_batch(root, out=tmp_path / "r", jobs=2, timeout=60.0, fn=helpers.misbehave)
     assert [r["status"] for r in run.rows] == ["ok"] * 3, f"got {run.rows}"
-    assert run.counts()["error"] == 0 and batch.exit_code(run.rows, "error") == 0
+    assert run.counts()["error"] == 0 and exit_code(run.rows, "error") == 0
     pids = {p for f in root.glob("*.csv") for p in helpers.calls(f)}
     assert 1 <= len(pids) <= 2, f"expected the firings shared two long-lived workers, got pids {pids}"
     assert _gone(pids), "expected the workers stopped at the end"
-    assert batch.summary_line(run) == "3 firings: 3 ok, 0 skipped, 0 failed"
+    assert summary_line(run) == "3 firings: 3 ok, 0 skipped, 0 failed"
 
 
 def test_the_pool_reports_each_way_a_job_can_end():
@@ -154,8 +157,9 @@ def test_bad_timeout_is_a_usage_error(tmp_path, capsys):
 def test_a_signal_stops_the_workers_and_ends_with_one_line(copy_firing, tmp_path, sig, codes):
     root = _campaign(copy_firing, "slow_a", "slow_b", n_ok=0)
     driver = (
-        "import functools, sys; import isolation_helpers as h; from srbfdp import batch, cli; "
-        "batch.run_batch = functools.partial(batch.run_batch, fn=h.misbehave); "
+        "import functools, sys; import isolation_helpers as h; from srbfdp import cli; "
+        "from srbfdp.commands.batch import run as batch_run; "
+        "batch_run.run_batch = functools.partial(batch_run.run_batch, fn=h.misbehave); "
         f"sys.exit(cli.main(['batch', {str(root)!r}, '--out', {str(tmp_path / 'r')!r}, '--jobs', '2']))"
     )
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
@@ -183,7 +187,7 @@ def test_a_signal_stops_the_workers_and_ends_with_one_line(copy_firing, tmp_path
 def test_dask_timeout_is_a_timeout_row(copy_firing, tmp_path):
     pytest.importorskip("distributed")
     root = _campaign(copy_firing, "slow", n_ok=2)
-    run = batch.run_batch(root, out=tmp_path / "d", jobs=2, executor="dask", timeout=8.0, fn=helpers.misbehave)
+    run = run_batch(root, out=tmp_path / "d", jobs=2, executor="dask", timeout=8.0, fn=helpers.misbehave)
     st = {r["path"]: (r["status"], r["error_type"]) for r in run.rows}
     assert st == {"w0.csv": ("ok", None), "w1.csv": ("ok", None), "slow.csv": ("error", "Timeout")}, f"got {st}"
     assert run.rows[0]["error"].endswith("took longer than --timeout 8 s"), f"got {run.rows[0]['error']!r}"

@@ -6,7 +6,7 @@ bombs, deep nesting and huge integers in designs, ``.ric`` files and ``--options
 ``track`` options that ask for hundreds of GiB or for infinity; counts in a design that drive
 loops. Each goes through ``srbfdp.cli.main([...])`` (or a reader) and must give exit 2, one line
 on stderr that names the file or the field, and finish in well under two seconds. The limits
-are in :mod:`srbfdp.limits` and docs/bad_inputs.md ('Limits').
+are in :mod:`srbfdp.io.limits` and docs/bad_inputs.md ('Limits').
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from srbfdp import limits
+from srbfdp.io import limits
 from srbfdp.cli import main
 from srbfdp.errors import DesignError, short_repr
 
@@ -55,13 +55,13 @@ type: !!python/object/apply:uilib.fileIO.fileTypes [3]
 @pytest.fixture(scope="module", autouse=True)
 def _warm():
     """Import what the commands import lazily, so that the time bounds measure the work only."""
-    import srbfdp.commands_infer  # noqa: F401
+    import srbfdp.commands.track  # noqa: F401
     import srbfdp.io.design  # noqa: F401
     import srbfdp.io.firing  # noqa: F401
     import srbfdp.io.options  # noqa: F401
     import srbfdp.io.ric  # noqa: F401
-    import srbfdp.pipeline  # noqa: F401
-    import srbfdp.prognose.run  # noqa: F401
+    import srbfdp.commands.common  # noqa: F401
+    import srbfdp.commands.predict  # noqa: F401
 
 
 @contextmanager
@@ -400,7 +400,7 @@ def test_track_window_must_be_finite_and_positive(capsys, small_firing, tmp_path
 
 def test_library_predict_checks_samples_type(small_firing, tmp_path):
     from srbfdp.errors import OptionError
-    from srbfdp.prognose.run import run_predict
+    from srbfdp.commands.predict import run_predict
 
     with within(), pytest.raises(OptionError, match="whole number"):
         run_predict(small_firing.csv, at=5.0, horizon=2.0, samples=1e7 + 0.5, write=False)

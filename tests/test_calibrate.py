@@ -97,7 +97,7 @@ def _openmotor(name):
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="../shared/realdata not present")
 def test_real_openmotor_firings(tmp_path):
-    from srbfdp.commands_infer import run_calibrate
+    from srbfdp.commands.calibrate import run_calibrate
 
     runs = {}
     for name in ("o3100", "o3800", "n2950", "p9100"):
@@ -126,8 +126,8 @@ HANARO_DESIGN = Path(__file__).resolve().parent / "data" / "hanaro_knsb.yaml"
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="../shared/realdata not present")
 def test_real_hanaro_knsb(tmp_path):
-    from srbfdp.commands_infer import run_calibrate
-    from srbfdp.pipeline import ReaderOptions
+    from srbfdp.commands.calibrate import run_calibrate
+    from srbfdp.commands.common import ReaderOptions
 
     if not HANARO_DESIGN.is_file():
         pytest.skip("tests/data/hanaro_knsb.yaml not present")

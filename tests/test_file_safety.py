@@ -274,7 +274,7 @@ def test_no_file_outside_an_own_report_is_ever_removed_or_changed(spec, out, for
     3. a refused write leaves the tree exactly as it was (nothing added, nothing left behind);
     4. an accepted write leaves exactly the new report plus what was there, no temporary names.
     """
-    from srbfdp.pipeline import check_target
+    from srbfdp.commands.common import check_target
     from srbfdp.report.writer import write_report
 
     cwd = os.getcwd()

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from srbfdp.batch_discover import discover, report_names
+from srbfdp.commands.batch.discover import discover, report_names
 from srbfdp.cli import main
 from srbfdp.diagnose.analysis import analyze_firing
 from srbfdp.errors import FiringFileError, InputError
@@ -301,7 +301,7 @@ def test_calibrate_allow_anomalous_proceeds_with_a_loud_warning(tmp_path, capsys
 
 
 def test_run_calibrate_library_warns_when_allowed(tmp_path):
-    from srbfdp.commands_infer import run_calibrate
+    from srbfdp.commands.calibrate import run_calibrate
     from srbfdp.diagnose.screen import AnomalousFiringWarning
 
     with pytest.raises(InputError, match="case breach"):

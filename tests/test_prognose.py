@@ -16,11 +16,12 @@ from scipy.integrate import solve_ivp
 from srbfdp.diagnose.analysis import AnalyzeOptions, analyze_firing
 from srbfdp.inference.pressure_sde import increment_log_likelihood, pressure_terms
 from srbfdp.model.ldpm import FaultSpec, simulate
-from srbfdp.pipeline import load_motor
+from srbfdp.commands.common import load_motor
 from srbfdp.physics import hole as hole_geom
 from srbfdp.prognose import growth, posterior as po, scoring
 from srbfdp.prognose.forecast import forecast
-from srbfdp.prognose.run import _start_state, predict_firing
+from srbfdp.prognose.predict import start_state
+from srbfdp.prognose.predict import predict_firing
 from srbfdp.results import Firing
 
 REPO = Path(__file__).resolve().parents[1]
@@ -202,7 +203,7 @@ def test_forward_pass_with_true_parameters_reproduces_simulator(motor, simulatio
     at = 5.0
     sel = sim.time <= at
     cut = Firing(time=sim.time[sel], pressure=sim.pressure[sel])
-    start = _start_state(cut, motor, 0.0, {}, 1)
+    start = start_state(cut, motor, 0.0, {}, 1)
     th = np.tile([onset, np.log(kw["delay"]), np.log(1e-3), np.log(kw["erosion_rate"]), 0.0], (8, 1))
     fc = forecast(motor, start, HORIZON, "physical", mod, th, data_t=cut.time, data_p=cut.pressure)
     i = np.searchsorted(sim.time, HORIZON)
@@ -218,7 +219,7 @@ def test_forecast_caps_at_site_limit_and_stops_at_burnout(motor):
     sim = simulate(motor, rate=500.0)
     sel = sim.time <= 4.0
     cut = Firing(time=sim.time[sel], pressure=sim.pressure[sel])
-    start = _start_state(cut, motor, 0.0, {}, 1)
+    start = start_state(cut, motor, 0.0, {}, 1)
     th = np.tile([3.0, np.log(0.1), np.log(1e-3), np.log(2e-2), 0.0], (50, 1))  # very fast growth
     fc = forecast(motor, start, 20.0, "physical", mod, th, data_t=cut.time, data_p=cut.pressure)
     assert np.max(fc.hole_area) <= site.max_area * (1 + 1e-12), \

@@ -114,7 +114,7 @@ def test_coarse_sampling_refused(motor):
 
 
 def test_run_track_writes_contract_files(tmp_path, step_run):
-    from srbfdp.commands_infer import run_track
+    from srbfdp.commands.track import run_track
     from srbfdp.io.firing import write_firing
     from srbfdp.results import Firing
 

@@ -16,7 +16,7 @@ from . import calibration as cal
 from . import faultmode, onset
 from . import reconstruct as rc
 from .plausibility import check_plausibility
-from .._threads import one_blas_thread
+from ..numerics.threads import one_blas_thread
 
 
 @dataclass(frozen=True)

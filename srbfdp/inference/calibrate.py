@@ -64,7 +64,7 @@ from ..motor import Ablation, Motor
 from .bayes import (LinearDriftModel, _Stats, _chol_solve, _inv_spd, _stats, block_average_variance_factor,
                     decimate_for_inference, increments)
 from .track import burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
-from .._threads import one_blas_thread
+from ..numerics.threads import one_blas_thread
 
 __all__ = ["FiringEvidence", "CalibrationPosterior", "calibrate_firings", "eq20_parameter_model",
            "PRIOR_STD", "WEB_SIGMA", "ABLATION_BASIS_SPEED"]

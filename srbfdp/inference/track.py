@@ -49,7 +49,7 @@ from ..motor import Motor
 from .bayes import decimate_for_inference, block_average_variance_factor
 from .pressure_sde import PressureTerms, effective_throat_model, pressure_terms
 from .sequential import DEFAULT_FALSE_ALARM, WindowedPosterior, detect_changes, infer_windows
-from .._threads import one_blas_thread
+from ..numerics.threads import one_blas_thread
 
 __all__ = ["TrackResult", "track", "burn_terms", "relaxation_rate", "choose_decimation",
            "sensor_noise_variance", "DEFAULT_WINDOW", "DEFAULT_DRIFT", "PRIOR_RELATIVE_STD",

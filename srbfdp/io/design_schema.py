@@ -27,7 +27,7 @@ from pydantic import (
 
 from .. import motor as m
 from ..errors import DesignError, UnitError, short_repr
-from ..limits import MAX_FINS, MAX_MAP_DIM, MAX_QUANTITY_CHARS, MAX_SEGMENTS, MIN_MAP_DIM
+from .limits import MAX_FINS, MAX_MAP_DIM, MAX_QUANTITY_CHARS, MAX_SEGMENTS, MIN_MAP_DIM
 from ..physics import grain as g
 from ..units import to_si
 

@@ -1,7 +1,7 @@
 """YAML text of a design file to a mapping: the loader shared by the YAML schema and openMotor ``.ric``.
 
 :class:`DesignLoader` is PyYAML's SafeLoader with floats as people write them and bounded work on
-any document (the limits of :mod:`srbfdp.limits`: alias bombs, deep nesting, huge integers);
+any document (the limits of :mod:`srbfdp.io.limits`: alias bombs, deep nesting, huge integers);
 :func:`read_design_text` reads a regular file of bounded size; :func:`read_yaml` turns every way
 the text can fail into one :class:`srbfdp.errors.DesignError`.
 """
@@ -13,7 +13,7 @@ import re
 import yaml
 
 from ..errors import DesignError
-from ..limits import MAX_DESIGN_BYTES, MAX_YAML_ALIASES, MAX_YAML_DEPTH, MAX_YAML_INT_DIGITS, MAX_YAML_NODES, read_bounded_bytes
+from .limits import MAX_DESIGN_BYTES, MAX_YAML_ALIASES, MAX_YAML_DEPTH, MAX_YAML_INT_DIGITS, MAX_YAML_NODES, read_bounded_bytes
 
 _FLOAT_RE = re.compile(
     r"""^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
@@ -26,7 +26,7 @@ _FLOAT_RE = re.compile(
 
 
 class YamlLimitError(yaml.YAMLError):
-    """A YAML document beyond a limit of :mod:`srbfdp.limits` (found while it is composed)."""
+    """A YAML document beyond a limit of :mod:`srbfdp.io.limits` (found while it is composed)."""
 
     def __init__(self, problem: str, mark=None):
         super().__init__(problem)
@@ -36,11 +36,11 @@ class YamlLimitError(yaml.YAMLError):
 
 class DesignLoader(yaml.SafeLoader):
     """SafeLoader that reads ``4e-05``, ``1e5`` and ``7.0e-3`` as floats (YAML 1.1 wants a dot and a sign),
-    with bounded work on any document: at most :data:`~srbfdp.limits.MAX_YAML_DEPTH` levels of
-    nesting, :data:`~srbfdp.limits.MAX_YAML_ALIASES` aliases and
-    :data:`~srbfdp.limits.MAX_YAML_NODES` nodes with every alias expanded (an alias bomb is
+    with bounded work on any document: at most :data:`~srbfdp.io.limits.MAX_YAML_DEPTH` levels of
+    nesting, :data:`~srbfdp.io.limits.MAX_YAML_ALIASES` aliases and
+    :data:`~srbfdp.io.limits.MAX_YAML_NODES` nodes with every alias expanded (an alias bomb is
     refused before anything is built from it), integers of at most
-    :data:`~srbfdp.limits.MAX_YAML_INT_DIGITS` digits.
+    :data:`~srbfdp.io.limits.MAX_YAML_INT_DIGITS` digits.
 
     It is the pure-Python loader on purpose: the composer is where the limits are counted
     (libyaml's ``CSafeLoader`` composes in C, out of reach of these checks).

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import OptionError, short_repr
-from ..limits import MAX_OPTIONS_BYTES, MAX_QUANTITY_CHARS
+from .limits import MAX_OPTIONS_BYTES, MAX_QUANTITY_CHARS
 from ..units import to_si
 
 #: key in the file -> (field of AnalyzeOptions, how to read it)

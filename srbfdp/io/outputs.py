@@ -44,6 +44,7 @@ __all__ = [
     "write_file_atomically",
     "check_file_target",
     "clean_stale",
+    "file_sha256",
 ]
 
 REPORT_MARKER = ".srbfdp-report"
@@ -109,7 +110,7 @@ def check_output_path(
 
 
 # ---- report folders --------------------------------------------------------------------------
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -147,7 +148,7 @@ def report_marker(folder: str | os.PathLike, command: str, version: str) -> dict
         "command": command,
         "version": version,
         "written_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "files": {rel: _sha256(p) for rel, p in sorted(files.items())},
+        "files": {rel: file_sha256(p) for rel, p in sorted(files.items())},
     }
     (folder / REPORT_MARKER).write_text(json.dumps(marker, indent=1) + "\n", encoding="utf-8")
     return marker
@@ -173,7 +174,7 @@ def _foreign(folder: Path, marker: dict) -> list[str]:
         if rel == REPORT_MARKER:
             continue
         want = listed.get(rel)
-        if want is None or _sha256(p) != want:
+        if want is None or file_sha256(p) != want:
             bad.append(rel)
     return sorted(bad)
 
@@ -293,7 +294,7 @@ def check_file_target(target: str | os.PathLike, *, force: bool, what: str = "--
         raise OutputError("is not a regular file srbfdp wrote; --force replaces only its own files",
                           source=str(target))
     entry = _read_manifest(path).get(path.name)
-    if not isinstance(entry, dict) or entry.get("sha256") != _sha256(path):
+    if not isinstance(entry, dict) or entry.get("sha256") != file_sha256(path):
         why = "was not written by srbfdp" if not isinstance(entry, dict) else "was changed after srbfdp wrote it"
         raise OutputError(f"{why}; --force replaces only its own, unchanged files: choose another {what} "
                           "or move it yourself", source=str(target))
@@ -319,7 +320,7 @@ def write_file_atomically(
     tmp = new_temp_name(path)
     try:
         write(tmp)
-        digest = _sha256(tmp)
+        digest = file_sha256(tmp)
         check_file_target(path, force=force, what=what)  # nothing appeared meanwhile
         os.replace(tmp, path)
     finally:

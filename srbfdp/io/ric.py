@@ -48,7 +48,7 @@ import yaml
 
 from .. import motor as m
 from ..errors import DesignError, short_repr
-from ..limits import MAX_FINS, MAX_GRAINS, MAX_MAP_DIM, MAX_STAR_POINTS, MIN_MAP_DIM, check_count
+from .limits import MAX_FINS, MAX_GRAINS, MAX_MAP_DIM, MAX_STAR_POINTS, MIN_MAP_DIM, check_count
 from ..physics import grain as g
 from .design import DesignLoader, check_tabs, cstar_from_thermo, read_yaml
 

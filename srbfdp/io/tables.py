@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import FiringFileError
-from ..limits import MAX_COLUMNS, MAX_HEADER_BYTES, check_regular_file, describe_bytes
+from .limits import MAX_COLUMNS, MAX_HEADER_BYTES, check_regular_file, describe_bytes
 from ..units import conversion
 from .columns import ROLE_DIMENSION
 

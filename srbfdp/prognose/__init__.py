@@ -12,7 +12,7 @@ __all__ = ["run_predict"]
 
 def __getattr__(name):
     if name == "run_predict":
-        from .run import run_predict
+        from ..commands.predict import run_predict
 
         return run_predict
     raise AttributeError(name)

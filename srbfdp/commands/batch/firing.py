@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import __version__
-from .errors import SrbfdpError
+from ... import __version__
+from ...errors import SrbfdpError
 
 __all__ = ["COLUMNS", "Row", "input_hash", "analyze_one"]
 
@@ -82,13 +82,13 @@ def _fields_from_summary(s: dict) -> Row:
 
 
 # ---- the per-firing function -----------------------------------------------------------------
-def _empty_row(path: str, design: str | None, report: str | None) -> Row:
+def empty_row(path: str, design: str | None, report: str | None) -> Row:
     row = dict.fromkeys(COLUMNS)
     row.update(path=path, design=design, report=report)
     return row
 
 
-def _one_line(exc: BaseException) -> tuple[str, str]:
+def one_line(exc: BaseException) -> tuple[str, str]:
     if isinstance(exc, SrbfdpError):
         msg = exc.one_line()
     else:
@@ -117,7 +117,7 @@ def analyze_one(
     report_dir : str
         Its report folder. An existing report is replaced when the inputs changed.
     options : dict
-        ``method``, ``calibrate_until`` [s] and ``reader`` (a :class:`~srbfdp.pipeline.ReaderOptions`
+        ``method``, ``calibrate_until`` [s] and ``reader`` (a :class:`~srbfdp.commands.common.ReaderOptions`
         as a dict). They enter the input hash.
     force : bool
         Analyse even when the report's input hash matches.
@@ -130,7 +130,7 @@ def analyze_one(
         ``error_type`` the exception's class name.
     """
     t0 = time.perf_counter()
-    row = _empty_row(str(firing_path), str(design_path), None)
+    row = empty_row(str(firing_path), str(design_path), None)
     try:
         h = input_hash(firing_path, design_path, options)
         row["input_hash"] = h
@@ -138,8 +138,9 @@ def analyze_one(
         if prev is not None and (prev.get("inputs") or {}).get("input_hash") == h:
             row.update(_fields_from_summary(prev), status="skipped", report=str(report_dir))
         else:
-            from .pipeline import ReaderOptions, analyze
-            from .report.writer import write_analysis_report
+            from ..common import ReaderOptions
+            from ..analyze import analyze
+            from ...report.writer import write_analysis_report
 
             run = analyze(
                 firing_path, motor_path=design_path, out=report_dir, write=False,
@@ -157,6 +158,6 @@ def analyze_one(
             )
     except Exception as exc:  # isolation: one bad firing is a row, not the end of the batch
         row["status"] = "error"
-        row["error"], row["error_type"] = _one_line(exc)
+        row["error"], row["error_type"] = one_line(exc)
     row["elapsed_s"] = round(time.perf_counter() - t0, 4)
     return row

@@ -1,5 +1,5 @@
 """Executors of ``srbfdp batch``: the per-firing function run in supervised local worker
-processes (:mod:`srbfdp.batch_pool`) or on dask.distributed workers, each row handed to a
+processes (:mod:`srbfdp.commands.batch.pool`) or on dask.distributed workers, each row handed to a
 ``done(job, row)`` callback in this process as it completes.
 """
 
@@ -8,10 +8,10 @@ from __future__ import annotations
 import os
 import time
 
-from .batch_discover import Task
-from .batch_firing import Row, _empty_row, _one_line, analyze_one
-from .batch_pool import Failure, run_supervised
-from .errors import OptionError
+from .discover import Task
+from .firing import Row, empty_row, one_line, analyze_one
+from .pool import Failure, run_supervised
+from ...errors import OptionError
 
 
 Job = tuple[Task, str]  # task, absolute report folder
@@ -22,9 +22,9 @@ def _args(job: Job, options, force) -> tuple:
     return (str(t.path.absolute()), str(t.design.absolute()), rep, options, force)
 
 
-def _run_local(jobs: list[Job], options, force, n_procs: int, done, *, fn=analyze_one,
+def run_local(jobs: list[Job], options, force, n_procs: int, done, *, fn=analyze_one,
                timeout: float | None = None) -> None:
-    """The firings in ``n_procs`` supervised worker processes (:mod:`srbfdp.batch_pool`): a
+    """The firings in ``n_procs`` supervised worker processes (:mod:`srbfdp.commands.batch.pool`): a
     worker that dies fails its firing only (after one retry), a firing over ``timeout`` seconds
     is stopped."""
 
@@ -37,21 +37,21 @@ def _run_local(jobs: list[Job], options, force, n_procs: int, done, *, fn=analyz
 
 def _failure_row(job: Job, f: Failure) -> Row:
     t, _ = job
-    row = _empty_row(str(t.path), str(t.design) if t.design else None, None)
+    row = empty_row(str(t.path), str(t.design) if t.design else None, None)
     row.update(status="error", error=f"{t.path}: {f.message}", error_type=f.kind, elapsed_s=f.elapsed_s)
     return row
 
 
 def _error_row(job: Job, exc: BaseException) -> Row:
     t, rep = job
-    row = _empty_row(str(t.path), str(t.design) if t.design else None, None)
+    row = empty_row(str(t.path), str(t.design) if t.design else None, None)
     row["status"] = "error"
-    msg, kind = _one_line(exc)
+    msg, kind = one_line(exc)
     row["error"], row["error_type"] = f"{t.path}: the worker failed: {msg}", kind
     return row
 
 
-def _dask():
+def check_dask():
     try:
         import distributed  # noqa: F401  (the dask.distributed package)
     except ImportError:
@@ -74,9 +74,9 @@ def _dask_call(fn, started: str | None, key: str, *args) -> Row:
     return fn(*args)
 
 
-def _run_dask(jobs: list[Job], options, force, n_procs: int, scheduler: str | None, done, *, fn=analyze_one,
+def run_dask(jobs: list[Job], options, force, n_procs: int, scheduler: str | None, done, *, fn=analyze_one,
               timeout: float | None = None) -> None:
-    distributed = _dask()
+    distributed = check_dask()
     cluster = None
     try:
         if scheduler:
@@ -161,7 +161,7 @@ def _dask_wait(distributed, client, futs: dict, starts, timeout: float, own_clus
                     client.restart_workers([addr], timeout=30)
                 except Exception:  # noqa: BLE001  (the row is what matters)
                     pass
-            row = _empty_row(str(job[0].path), str(job[0].design), None)
+            row = empty_row(str(job[0].path), str(job[0].design), None)
             row.update(status="error", error=f"{job[0].path}: took longer than --timeout {timeout:g} s",
                        error_type="Timeout", elapsed_s=round(now - t0, 4))
             done(job, row)

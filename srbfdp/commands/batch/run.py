@@ -1,29 +1,8 @@
-"""``srbfdp batch``: every firing under a folder, analysed in parallel, one summary row each.
+"""``srbfdp batch``: drive discovery and an executor over every firing; write the summaries.
 
-The shape (CONTRACT.md ``batch``, issue 6), one module an idea:
-
-- :mod:`srbfdp.batch_discover`: :func:`discover` walks a folder for firings (``.csv``,
-  ``.parquet``), pairs each with its beside-design (:func:`srbfdp.pipeline.beside_design`) and
-  gives each a report folder name that cannot collide; report folders, truth files and designs
-  are not taken for firings.
-- :mod:`srbfdp.batch_firing`: :func:`analyze_one` is the per-firing function, a top-level pure
-  library call on plain arguments (paths and an options dict) that returns a plain dict row and
-  never raises for a bad firing. It runs the same in this process, in a process pool or on a
-  dask worker. :func:`input_hash` is the content hash that makes a batch incremental: sha256
-  over the firing bytes, the design bytes, the analysis options and the srbfdp version. It is
-  stored in the report's ``summary.json`` (``inputs.input_hash``, written atomically with the
-  report); a firing whose hash did not change is ``skipped`` and its row read back from that
-  summary.
-- :mod:`srbfdp.batch_executors`: the ``local`` executor (supervised worker processes,
-  :mod:`srbfdp.batch_pool`: a worker that dies fails its own firing only, ``timeout`` stops a
-  firing) and ``dask``.
-- here: :func:`run_batch` drives discovery and the executor and writes ``batch_summary.csv``
-  and ``batch_summary.json``; :func:`exit_code` maps rows to the CI exit codes (3 breach,
-  4 error).
-- :mod:`srbfdp.batch_display`: display helpers for the CLI (:func:`render_table`,
-  :class:`BatchProgress`).
-
-Every public name of these modules is importable from here (``srbfdp.batch.<name>``).
+:func:`run_batch` discovers the firings (:mod:`.discover`), runs the per-firing function
+(:mod:`.firing`) on the chosen executor (:mod:`.executors`) and writes ``batch_summary.csv`` and
+``batch_summary.json``; :func:`exit_code` maps rows to the CI exit codes (3 breach, 4 error).
 """
 
 from __future__ import annotations
@@ -42,33 +21,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import __version__
-from .batch_discover import (FIRING_SUFFIXES, NOT_FIRING_STEMS, REPORT_DIR_NAMES, REPORT_MARKERS, Task, discover,
-                             report_names)
-from .batch_display import BatchProgress, render_table, summary_line
-from .batch_executors import Job, _dask, _run_dask, _run_local
-from .batch_firing import COLUMNS, HASH_SCHEMA, Row, _empty_row, analyze_one, input_hash
-from .errors import OptionError
+from ... import __version__
+from ...errors import OptionError
+from .discover import Task, discover
+from .executors import Job, check_dask, run_dask, run_local
+from .firing import COLUMNS, Row, analyze_one, empty_row
 
-__all__ = [
-    "FIRING_SUFFIXES",
-    "COLUMNS",
-    "FAIL_ON",
-    "EXECUTORS",
-    "Task",
-    "BatchRun",
-    "discover",
-    "report_names",
-    "input_hash",
-    "analyze_one",
-    "run_batch",
-    "write_summary",
-    "exit_code",
-    "check_fail_on",
-    "render_table",
-    "summary_line",
-    "BatchProgress",
-]
+__all__ = ["COLUMNS", "FAIL_ON", "EXECUTORS", "BatchRun", "run_batch", "write_summary", "exit_code", "check_fail_on"]
 
 SCHEMA = "srbfdp.batch/1"
 STATUSES = ("ok", "error", "skipped")
@@ -144,7 +103,7 @@ def run_batch(
     force : bool
         Analyse again even when a firing's inputs did not change.
     method, calibrate_until, reader, options_path
-        As for :func:`srbfdp.pipeline.analyze`; the same for every firing (the options file's
+        As for :func:`srbfdp.commands.analyze.analyze`; the same for every firing (the options file's
         text enters every firing's input hash).
     on_start, on_row : callable, optional
         Called with the task list before the work, and with each row as it completes.
@@ -156,7 +115,7 @@ def run_batch(
         importable module with the signature and contract of :func:`analyze_one`.
 
     With the local executor every firing runs in a supervised worker process
-    (:mod:`srbfdp.batch_pool`): a worker that dies (a signal, the out-of-memory killer) fails
+    (:mod:`srbfdp.commands.batch.pool`): a worker that dies (a signal, the out-of-memory killer) fails
     only its own firing, after one retry in a fresh process (``error_type`` ``WorkerDied``).
     A SIGTERM during the batch (where the caller left it at its default action) is handled
     like Ctrl-C: the workers are stopped and :class:`KeyboardInterrupt` is raised.
@@ -181,7 +140,7 @@ def run_batch(
         raise OptionError(f"must be a positive time, got {timeout:g} s", field="--timeout")
     fn = analyze_one if fn is None else fn
     if executor == "dask":
-        _dask()  # fail before any work when the extra is missing
+        check_dask()  # fail before any work when the extra is missing
     root, out = Path(root), Path(out)
     options = {
         "method": method,
@@ -189,12 +148,12 @@ def run_batch(
         "reader": reader.as_dict() if hasattr(reader, "as_dict") else dict(reader or {}),
     }
     if options_path is not None:
-        from .io.options import load_analysis_options
+        from ...io.options import load_analysis_options
 
         load_analysis_options(options_path)  # a bad file stops the batch before any work
         options["options_path"] = str(Path(options_path).resolve())
         options["options_text"] = Path(options_path).read_text(encoding="utf-8")
-    from .io.outputs import check_file_target, check_output_path
+    from ...io.outputs import check_file_target, check_output_path
 
     # the out folder holds many reports: it may not be the campaign folder, the working folder
     # or an ancestor of either (inside the campaign is fine: discovery skips it)
@@ -221,7 +180,7 @@ def run_batch(
     runnable: list[Job] = []
     for t in tasks:
         if t.design is None:
-            row = _empty_row(t.rel, None, None)
+            row = empty_row(t.rel, None, None)
             row.update(status="error", error=t.design_error, error_type="DesignError", elapsed_s=0.0)
             done((t, ""), row)
         else:
@@ -230,9 +189,9 @@ def run_batch(
         out.mkdir(parents=True, exist_ok=True)
         with _sigterm_as_interrupt():
             if executor == "dask":
-                _run_dask(runnable, options, force, n_procs, scheduler, done, fn=fn, timeout=timeout)
+                run_dask(runnable, options, force, n_procs, scheduler, done, fn=fn, timeout=timeout)
             else:
-                _run_local(runnable, options, force, min(n_procs, len(runnable)), done, fn=fn, timeout=timeout)
+                run_local(runnable, options, force, min(n_procs, len(runnable)), done, fn=fn, timeout=timeout)
     run = BatchRun(
         root=root, out=out, rows=[rows[t.rel] for t in tasks],
         summary_csv=out / "batch_summary.csv", summary_json=out / "batch_summary.json",
@@ -263,7 +222,7 @@ def _sigterm_as_interrupt():
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    from .io.outputs import write_file_atomically
+    from ...io.outputs import write_file_atomically
 
     def fill(tmp: Path) -> None:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
@@ -278,7 +237,7 @@ def write_summary(run: BatchRun) -> tuple[Path, Path]:
     Empty CSV cells are missing values; the JSON holds the same rows under ``"rows"`` with the
     run's options, counts and versions.
     """
-    from .report.summary import json_safe
+    from ...report.summary import json_safe
 
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(COLUMNS), extrasaction="ignore", lineterminator="\n")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from .batch_firing import Row
+from .firing import Row
 
 if TYPE_CHECKING:
-    from .batch import BatchRun
-    from .batch_discover import Task
+    from .run import BatchRun
+    from .discover import Task
 
 __all__ = ["render_table", "summary_line", "BatchProgress"]
 

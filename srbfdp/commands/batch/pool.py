@@ -21,7 +21,6 @@ by reference), its arguments and result picklable.
 from __future__ import annotations
 
 import multiprocessing as mp
-import os
 import signal
 import time
 from collections import deque
@@ -32,7 +31,7 @@ from typing import Any
 
 __all__ = ["Failure", "run_supervised", "mp_context", "death_cause"]
 
-PRELOAD = ["numpy", "scipy.integrate", "pandas", "srbfdp.pipeline", "srbfdp.diagnose.analysis",
+PRELOAD = ["numpy", "scipy.integrate", "pandas", "srbfdp.commands.common", "srbfdp.diagnose.analysis",
            "srbfdp.report.writer", "srbfdp.io.firing", "srbfdp.io.design"]
 
 _POLL_S = 1.0  # the longest the parent sleeps without looking at the clock

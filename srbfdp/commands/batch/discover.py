@@ -2,7 +2,7 @@
 
 :func:`discover` walks a folder for firings (``.csv``, ``.csv.gz``/``.bz2``/``.xz``, ``.parquet``,
 ``.xlsx``), pairs each with its
-beside-design (:func:`srbfdp.pipeline.beside_design`) and gives each a report folder name that
+beside-design (:func:`srbfdp.commands.common.beside_design`) and gives each a report folder name that
 cannot collide (:func:`report_names`); report folders, truth files and designs are not taken
 for firings.
 """
@@ -15,7 +15,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import DesignError, OptionError
+from ...errors import DesignError, OptionError
 
 __all__ = ["FIRING_SUFFIXES", "Task", "discover", "report_names"]
 
@@ -118,7 +118,7 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
                 found.append((p, p.relative_to(root).as_posix()))
     found.sort(key=lambda t: t[1])
     names = report_names([rel for _, rel in found])
-    from .pipeline import beside_design
+    from ..common import beside_design
 
     tasks = []
     for (p, rel), name in zip(found, names):

@@ -141,7 +141,7 @@ def read_bounded_bytes(path, error, *, limit: int, what: str = "file") -> bytes:
 def check_count(value, *, field: str, lo: int, hi: int, error, source: str | None = None) -> int:
     """``value`` as an int in [lo, hi] (an integral float such as ``1e3`` is accepted), else
     ``error(message, source=..., field=...)``."""
-    from .errors import short_repr
+    from ..errors import short_repr
 
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         ok = False

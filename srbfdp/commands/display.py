@@ -1,0 +1,70 @@
+"""What the commands print on the screen (rich): the CLI calls these after a command returns."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+def print_prediction(run, console) -> None:
+    """The screen summary of ``predict`` (rich table), notes first-class; ``run`` a
+    :class:`~srbfdp.commands.predict.PredictRun`."""
+    series = run.series
+    from rich.table import Table
+
+    t = Table(title=f"srbfdp predict: {Path(series.firing.source).name}", show_header=True)
+    for col in ("data to", "horizon", "model", "hole area p05 / p50 / p95 [mm^2]", "pressure p50 [MPa]", "scored"):
+        t.add_column(col)
+    for p in series.predictions:
+        q = p.forecast.at_to()
+        ev = p.evaluation or {}
+        if ev.get("available"):
+            rel = ev.get("relative_error")
+            scored = (f"truth {ev['hole_area_truth_m2'] * 1e6:.1f} mm^2, "
+                      + (f"error {rel:+.1%}, " if rel is not None else "")
+                      + ("inside" if ev["covered_5_95"] else "outside") + " the band")
+        else:
+            scored = ev.get("reason", "-")
+        t.add_row(f"{p.at_s:.3f} s", f"{p.to_s:.3f} s", p.chosen.label if p.chosen is not None else "nominal",
+                  f"{q['p05'] * 1e6:.1f} / {q['p50'] * 1e6:.1f} / {q['p95'] * 1e6:.1f}",
+                  f"{np.median(p.forecast.pressure_at_to) / 1e6:.3f}", scored)
+    console.print(t)
+    for p in series.predictions:
+        for n in p.notes:
+            console.print(f"note (cut-off {p.at_s:g} s): {n}")
+    m = series.series_metrics
+    if m:
+        al = m["alpha_lambda"]
+        ph = m["prognostic_horizon_s"]
+        console.print(f"prognostic metrics (Saxena et al.): alpha-lambda ({al['alpha']:g}, {al['lambda']:g}) "
+                      f"{'met' if al['accurate'] else 'not met'}, RA {m['relative_accuracy_at_lambda']:.3f}, "
+                      f"PH {'none' if ph is None else f'{ph:.2f} s'}, convergence {m['convergence_s']}")
+    if run.report is not None:
+        console.print(f"report {run.report}")
+
+
+def print_analysis(run, c) -> None:
+    """The screen summary of ``analyze`` (rich table)."""
+    from rich.table import Table
+
+    r = run.result
+    b = r.breach
+    t = Table(title=f"srbfdp analyze: {Path(r.firing.source).name}", show_header=False)
+    t.add_row("motor", f"{r.motor_name}")
+    t.add_row("burn", f"ignition {r.ignition_s:.3f} s, web burnout {r.burnout_s:.3f} s")
+    if b.detected:
+        t.add_row("verdict", f"CASE BREACH at {b.onset_s:.3f} s" + (f" ({b.site})" if b.site else ""))
+        t.add_row("max hole area", f"{b.max_hole_area_m2 * 1e6:.1f} mm^2 ({b.max_hole_area_m2 / 6.4516e-4:.4f} in^2) at {b.time_of_max_s:.2f} s")
+    else:
+        t.add_row("verdict", "no breach detected")
+    t.add_row("fault mode", f"{r.fault_mode}: {r.fault_mode_reason}")
+    if r.total_impulse_Ns is not None:
+        t.add_row("total impulse", f"{r.total_impulse_Ns:.0f} N s ({r.total_impulse_Ns / 4.4482216:.0f} lbf s)")
+    cal = r.calibration
+    t.add_row("calibration", f"{cal.get('source')}: burn-rate x{cal.get('burn_rate_scale', 1):.4f}, flow x{cal.get('flow_scale', 1):.4f}")
+    if "baseline" in cal:
+        b = cal["baseline"]
+        t.add_row("baseline", f"k(R) {b['correction_range'][0]:.4f}-{b['correction_range'][1]:.4f} over web "
+                              f"{b['web_m'][0] * 1e3:.1f}-{b['web_m'][1] * 1e3:.1f} mm, spread up to {b['spread_max']:.2%}")
+    if run.report is not None:
+        t.add_row("report", str(run.report))
+    c.print(t)

@@ -1,0 +1,100 @@
+"""``srbfdp predict``: read a firing and its design, predict from the data up to each cut-off,
+score the prediction where the data go on, and write the report (CONTRACT.md 'predict').
+
+The prediction itself is :func:`srbfdp.prognose.predict.predict_series` (pure); this module
+checks the options against the limits, reads and writes.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import OptionError
+from ..io.limits import MAX_CUTOFFS, MAX_HORIZON_S, MAX_SAMPLES, check_count, check_forecast_budget
+from ..prognose.forecast import forecast
+from ..prognose.predict import MODELS, PredictionSeries, predict_series, replay_cutoffs
+from ..report.prognosis import write_prediction_report
+from .common import beside_design, check_target, default_report_dir, load_motor, read
+
+__all__ = ["PredictRun", "run_predict"]
+
+
+@dataclass(frozen=True)
+class PredictRun:
+    """What ``srbfdp predict`` did: the predictions, where the report went and how long it took."""
+
+    series: PredictionSeries
+    report: Path | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, model="auto", samples=1000, out=None,
+                force=False, reader=None, replay=None, at_list=None, *, write: bool = True, seed: int | None = 0,
+                compare: bool = True) -> PredictRun:
+    """``srbfdp predict``: read, predict from the data up to ``at`` (or each of ``at_list``, or
+    every ``replay`` seconds), score where the data continue, write the report folder."""
+    tt = _time.perf_counter()
+    out_dir = Path(out) if out is not None else default_report_dir(firing_path, "predict")
+    if model not in MODELS:
+        raise OptionError(f"unknown model {model!r}; use one of {', '.join(MODELS)}", field="--model")
+    # bounded work: the limits of srbfdp.io.limits, checked before anything is read or allocated
+    samples = check_count(samples, field="--samples", lo=10, hi=MAX_SAMPLES, error=OptionError)
+    for flag, value in (("--horizon", horizon), ("--to", to), ("--replay", replay)):
+        if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise OptionError(f"must be a finite time, got {value!r}", field=flag)
+    for flag, value in (("--horizon", horizon), ("--replay", replay)):
+        if value is not None and not value > 0:
+            raise OptionError(f"must be positive, got {value!r}", field=flag)
+    step = forecast.__kwdefaults__["dt"]  # the forecast's time step [s]
+    if horizon is not None:
+        if horizon > MAX_HORIZON_S:
+            raise OptionError(f"{horizon:g} s is longer than the limit of {MAX_HORIZON_S:g} s", field="--horizon")
+        check_forecast_budget(samples, horizon, step, field="--samples", error=OptionError)
+    mpath = Path(motor_path) if motor_path else beside_design(firing_path)
+    if write:
+        check_target(out_dir, force, "predict", inputs=[firing_path, mpath, getattr(reader, "thrust_path", None)])
+    motor = load_motor(mpath)
+    firing = read(firing_path, reader, motor.ambient_pressure)
+    if to is not None:  # the span past the earliest cut-off, now that the data's clock is known
+        first = (float(firing.time[0]) if replay is not None else min(at_list) if at_list
+                 else float(firing.time[-1]) if at is None else float(at))
+        if to - first > MAX_HORIZON_S:
+            raise OptionError(f"{to:g} s is {to - first:g} s past the cut-off ({first:g} s), longer than the limit "
+                              f"of {MAX_HORIZON_S:g} s", field="--to")
+        if to > first:
+            check_forecast_budget(samples, to - first, step, field="--samples", error=OptionError)
+    if replay is not None:
+        span = (float(firing.time[-1]) if to is None else min(float(to), float(firing.time[-1]))) - float(firing.time[0])
+        if span / replay > MAX_CUTOFFS:
+            raise OptionError(f"steps of {replay:g} s over {span:g} s of data give more than {MAX_CUTOFFS} cut-offs; "
+                              "choose a longer step", field="--replay")
+    timings = {"read_s": _time.perf_counter() - tt}
+    full = None
+    need_full = replay is not None or (at is not None and at < firing.time[-1] - 1e-9) or bool(at_list)
+    if need_full:
+        from ..diagnose.analysis import analyze_firing
+
+        full = analyze_firing(firing, motor)
+    cuts: list[float | None]
+    if replay is not None:
+        if at is not None or at_list:
+            raise OptionError("use --replay or --at, not both", field="--replay")
+        cuts = replay_cutoffs(firing, full, float(replay), to)
+    elif at_list:
+        cuts = sorted(float(a) for a in at_list)
+    else:
+        cuts = [at]
+    series = predict_series(firing, motor, cuts, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
+                            compare=compare, full=full)
+    timings["predict_s"] = _time.perf_counter() - tt - timings["read_s"]
+    report = None
+    if write:
+        report = write_prediction_report(series, out_dir, force=force, timings=timings,
+                                         inputs={"firing": str(firing_path), "motor": str(mpath), "at_s": at,
+                                                 "at_list_s": at_list, "replay_s": replay, "horizon_s": horizon,
+                                                 "to_s": to, "model": model, "samples": samples,
+                                                 "reader": reader.as_dict() if reader is not None else {}})
+    return PredictRun(series=series, report=report, timings=timings)

@@ -1,0 +1,54 @@
+"""A prediction scored against what really happened: the Algorithm C reconstruction of the whole
+trace (:mod:`.scoring` holds the metrics)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..results import AnalysisResult, Firing
+from . import scoring
+from .predict import TRUTH_HALF_WINDOW_S, Prediction
+def reconstructed_truth(full: AnalysisResult, t_query: float) -> tuple[float | None, str | None]:
+    """Hole area of the full trace's Algorithm C reconstruction at ``t_query`` (median over
+    +-TRUTH_HALF_WINDOW_S inside the active window) [m2], and a note when it is not available."""
+    rec = full.reconstruction
+    t = np.asarray(rec.time)
+    act = np.asarray(rec.active, dtype=bool)
+    sel = act & (np.abs(t - t_query) <= TRUTH_HALF_WINDOW_S)
+    if not sel.any():
+        return None, f"the reconstruction does not cover {t_query:g} s (active {t[act][0]:.3f}-{t[act][-1]:.3f} s)" \
+            if act.any() else "no active window in the reconstruction"
+    return float(np.median(np.maximum(np.asarray(rec.hole_area)[sel], 0.0))), None
+
+
+def evaluate(pred: Prediction, full: AnalysisResult, firing: Firing) -> dict[str, Any]:
+    """Scores of one prediction against the reconstruction of the whole trace."""
+    if firing.time[-1] < pred.to_s - 1e-9:
+        return {"available": False, "reason": f"the data end at {firing.time[-1]:.3f} s, before the horizon"}
+    truth, why = reconstructed_truth(full, pred.to_s)
+    if truth is None:
+        return {"available": False, "reason": why}
+    q = pred.forecast.at_to()
+    sel = np.abs(firing.time - pred.to_s) <= TRUTH_HALF_WINDOW_S
+    p_meas = float(np.median(firing.pressure[sel])) if sel.any() else None
+    qp = np.quantile(pred.forecast.pressure_at_to, (0.05, 0.5, 0.95))
+    ev = {
+        "available": True,
+        "truth": "Algorithm C reconstruction of the whole trace (analyze), median over "
+                 f"+-{TRUTH_HALF_WINDOW_S:g} s",
+        "hole_area_truth_m2": truth,
+        "relative_error": scoring.relative_error(q["p50"], truth) if truth > 0 else None,
+        "absolute_error_m2": q["p50"] - truth,
+        "covered_5_95": scoring.coverage(q["p05"], q["p95"], truth),
+        "band_width_relative": scoring.band_width(q["p05"], q["p50"], q["p95"]),
+        "pressure_measured_Pa": p_meas,
+        "pressure_relative_error": (float(qp[1]) - p_meas) / p_meas if p_meas else None,
+        "pressure_covered_5_95": bool(qp[0] <= p_meas <= qp[2]) if p_meas else None,
+        "breach_in_full_trace": {"detected": full.breach.detected, "onset_s": full.breach.onset_s,
+                                 "site": full.breach.site},
+    }
+    if pred.alternatives and truth > 0:
+        ev["alternatives_relative_error"] = {k: scoring.relative_error(v["p50"], truth) for k, v in pred.alternatives.items()}
+    return ev
