@@ -14,7 +14,9 @@ import time
 import numpy as np
 from scipy.signal import lfilter
 
-from srbfdp.inference import infer, infer_windows, time_polynomial_model
+from srbfdp.inference.bayes import infer
+from srbfdp.inference.sequential import infer_windows
+from srbfdp.inference.models import time_polynomial_model
 
 
 def series(n, h, seed=0):

@@ -116,7 +116,7 @@ def validate(motor: Annotated[Path, typer.Argument(help="Motor design file (.yam
 
     Example: srbfdp validate configs/subscale-demo.yaml
     """
-    from .io.design import describe_design
+    from .io.describe import describe_design
     from .commands.common import load_motor
 
     m = load_motor(motor)

@@ -12,7 +12,8 @@ from srbfdp.diagnose import reconstruct as rc
 from srbfdp.diagnose.analysis import analyze_firing
 from srbfdp.diagnose.baseline import learn_baseline
 from srbfdp.diagnose.calibration import web_burn_rate_scale
-from srbfdp.io.design import load_design, parse_design, design_to_dict
+from srbfdp.io.design import load_design, parse_design
+from srbfdp.io.design_save import design_to_dict
 from srbfdp.model.ldpm import FaultSpec, simulate
 from srbfdp.commands.common import load_motor, read
 from srbfdp.results import Firing
@@ -83,7 +84,7 @@ def test_nominal_with_baseline_is_quiet(design, true_motor, sister):
 
 
 def test_baseline_round_trips_through_the_design_file(design, sister, tmp_path):
-    from srbfdp.io.design import save_design
+    from srbfdp.io.design_save import save_design
 
     base = learn_baseline([sister], design, sources=["sister.csv sha256:abc"])
     path = tmp_path / "calibrated.yaml"

@@ -218,7 +218,7 @@ def test_too_many_aliases_are_refused(capsys, tmp_path):
 
 def test_the_design_loader_is_the_pure_python_one_with_the_limits():
     """The limits are counted in the Python composer; libyaml's C loader would bypass them."""
-    from srbfdp.io.design import DesignLoader
+    from srbfdp.io.design_yaml import DesignLoader
     from srbfdp.io.ric import RicLoader
 
     for loader in (DesignLoader, RicLoader):

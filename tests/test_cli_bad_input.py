@@ -22,7 +22,7 @@ import yaml
 
 from srbfdp.cli import main
 from srbfdp.errors import DesignError, FiringFileError
-from srbfdp.io.design import DesignLoader
+from srbfdp.io.design_yaml import DesignLoader
 
 # ----------------------------------------------------------------------------- helpers
 

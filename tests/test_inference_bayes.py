@@ -13,19 +13,9 @@ from scipy import linalg as sla
 from scipy.signal import lfilter
 
 from srbfdp.errors import ConvergenceError, InputError
-from srbfdp.inference import (
-    block_average_variance_factor,
-    block_model,
-    decimate_for_inference,
-    increments,
-    infer,
-    linear_model,
-    ou_model,
-    polynomial_model,
-    scalar_model,
-    time_polynomial_model,
-    uniform_step,
-)
+from srbfdp.inference.sampling import block_average_variance_factor, decimate_for_inference, uniform_step
+from srbfdp.inference.models import block_model, linear_model, ou_model, polynomial_model, scalar_model, time_polynomial_model
+from srbfdp.inference.bayes import increments, infer
 
 
 # ------------------------------------------------------------------------------------------

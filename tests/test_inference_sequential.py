@@ -13,14 +13,9 @@ from scipy import stats as sps
 from scipy.signal import lfilter
 
 from srbfdp.errors import InputError
-from srbfdp.inference import (
-    DEFAULT_FALSE_ALARM,
-    detect_changes,
-    diffusion_covariance,
-    infer,
-    infer_windows,
-    scalar_model,
-)
+from srbfdp.inference.sequential import DEFAULT_FALSE_ALARM, detect_changes, diffusion_covariance, infer_windows
+from srbfdp.inference.bayes import infer
+from srbfdp.inference.models import scalar_model
 
 G, D, H = 100.0, 0.05, 1e-3
 

@@ -9,16 +9,10 @@ import pytest
 import yaml
 
 from srbfdp.errors import DesignError
-from srbfdp.io.design import (
-    DesignLoader,
-    burn_time_estimate,
-    describe_design,
-    design_to_dict,
-    load_design,
-    parse_design,
-    quasi_steady_pressure,
-    save_design,
-)
+from srbfdp.io.design_yaml import DesignLoader
+from srbfdp.io.describe import burn_time_estimate, describe_design, quasi_steady_pressure
+from srbfdp.io.design_save import design_to_dict, save_design
+from srbfdp.io.design import load_design, parse_design
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "configs" / "subscale-demo.yaml"

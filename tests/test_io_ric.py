@@ -8,9 +8,11 @@ import pytest
 import yaml
 
 from srbfdp.errors import DesignError
-from srbfdp.io.design import load_design, quasi_steady_pressure
+from srbfdp.io.design import load_design
+from srbfdp.io.describe import quasi_steady_pressure
 from srbfdp.io.ric import RicLoader, load_ric
-from srbfdp.physics import grain as g
+from srbfdp.physics.grain_analytic import rod_tube_burn_area
+from srbfdp.physics.grain_ports import star_curve
 
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / "openmotor_real"
 
@@ -151,8 +153,8 @@ def test_mixed_motor_combines(tmp_path):
     assert gr.web_thickness == pytest.approx(0.05, rel=1e-9)
     R = np.array([0.0, 0.004, 0.012, 0.02, 0.027, 0.031, 0.045])
     end = np.pi / 4 * 0.09**2
-    sw, sa, _ = g.star_curve(0.09, 0.1, 5, 0.025, 0.012, map_dim=400)
-    tube = g.rod_tube_burn_area(R, 0.09, 0.04, 0.02, 0.1, 0.005)
+    sw, sa, _ = star_curve(0.09, 0.1, 5, 0.025, 0.012, map_dim=400)
+    tube = rod_tube_burn_area(R, 0.09, 0.04, 0.02, 0.1, 0.005)
     want = end + np.where(R > sw[-1], 0.0, np.interp(R, sw, sa)) + tube + bates(R, 0.09, 0.03, 0.1, 2)
     np.testing.assert_allclose(gr.burn_area(R), want, rtol=2e-3, err_msg=f"expected the sum of the four grains {want}")
     assert gr.burn_area(0.045) == pytest.approx(end, rel=1e-9), "expected the end face alone at R = 45 mm"
@@ -209,7 +211,7 @@ def test_real_motors_propellant_mass(folder, file, prop_mass):
 
 @needs_real
 def test_n2950_finocyl_burn_time():
-    from srbfdp.io.design import burn_time_estimate
+    from srbfdp.io.describe import burn_time_estimate
 
     mo = load_design(REAL / "n2950" / "motor.ric")
     tb = burn_time_estimate(mo)

@@ -18,7 +18,9 @@ from srbfdp.inference.pressure_sde import increment_log_likelihood, pressure_ter
 from srbfdp.model.ldpm import FaultSpec, simulate
 from srbfdp.commands.common import load_motor
 from srbfdp.physics import hole as hole_geom
-from srbfdp.prognose import growth, posterior as po, scoring
+from srbfdp.prognose import growth, scoring
+from srbfdp.prognose.fit_data import batch_log_likelihood, decimation_factor, prepare
+from srbfdp.prognose.physical_fit import fit_physical, grid_posterior, hole_area_on_data, log_posterior, physical_prior
 from srbfdp.prognose.forecast import forecast
 from srbfdp.prognose.predict import start_state
 from srbfdp.prognose.predict import predict_firing
@@ -143,19 +145,19 @@ def fitted(motor, simulations):
     an = analyze_firing(cut, motor, AnalyzeOptions(web_calibration=False))
     terms = pressure_terms(cut.time, cut.pressure, motor, ignition=an.ignition_s, flow_scale=an.calibration["flow_scale"])
     w0 = max(an.calibration["window_s"][1], an.breach.onset_s - 2.0)
-    data = po.prepare(cut.time, cut.pressure, terms, w0, at, po.decimation_factor(motor, 1e-3))
+    data = prepare(cut.time, cut.pressure, terms, w0, at, decimation_factor(motor, 1e-3))
     mod = [m for m in growth.physical_models_for(motor) if m.site.name == site and m.law == "erosion"][0]
-    prior = po.physical_prior(motor, mod, (w0, at), 5.9e6)
-    fit = po.fit_physical(data, mod, prior)
+    prior = physical_prior(motor, mod, (w0, at), 5.9e6)
+    fit = fit_physical(data, mod, prior)
     return dict(cut=cut, terms=terms, data=data, mod=mod, prior=prior, fit=fit, sim=sim, at=at)
 
 
 def test_batch_likelihood_equals_increment_log_likelihood(fitted, motor):
     cut, terms, mod = fitted["cut"], fitted["terms"], fitted["mod"]
-    data = po.prepare(cut.time, cut.pressure, terms, fitted["data"].start, fitted["at"], 19, temperature_correction=False)
+    data = prepare(cut.time, cut.pressure, terms, fitted["data"].start, fitted["at"], 19, temperature_correction=False)
     theta = fitted["fit"].mean
-    sh = po.hole_area_on_data(mod, data, theta[None, :])[0]
-    ll, D = po.batch_log_likelihood(data, sh)
+    sh = hole_area_on_data(mod, data, theta[None, :])[0]
+    ll, D = batch_log_likelihood(data, sh)
     ll2, D2 = increment_log_likelihood(data.t, data.p, terms, lambda tm: np.interp(tm, data.tm, sh))
     assert ll == pytest.approx(ll2, rel=1e-10), f"batch log L {ll} != increment_log_likelihood {ll2}"
     assert D == pytest.approx(D2, rel=1e-10), f"D {D} != {D2}"
@@ -169,8 +171,8 @@ def test_physical_posterior_recovers_simulated_law(fitted):
     assert np.all(np.abs(z[:4]) < 3.0), f"t_b, ln t_d, ln R0, ln v off by {z[:4]} sd (mean {fit.mean}, sd {fit.std})"
     assert abs(z[4]) < 3.0, f"M = {fit.mean[4]:.3f} +- {fit.std[4]:.3f}, truth 0"
     # the optimiser reached at least the posterior value of the truth
-    lp_map = po.log_posterior(fitted["mod"], fitted["data"], fitted["prior"], fit.map[None, :])[0]
-    lp_truth = po.log_posterior(fitted["mod"], fitted["data"], fitted["prior"], truth[None, :])[0]
+    lp_map = log_posterior(fitted["mod"], fitted["data"], fitted["prior"], fit.map[None, :])[0]
+    lp_truth = log_posterior(fitted["mod"], fitted["data"], fitted["prior"], truth[None, :])[0]
     assert lp_map >= lp_truth - 1e-6, f"MAP log posterior {lp_map:.2f} below that of the truth {lp_truth:.2f}"
 
 
@@ -184,7 +186,7 @@ def test_laplace_and_importance_against_brute_force_grid(fitted):
     C = np.linalg.inv(A[np.ix_(idx, idx)])  # conditional covariance given the others
     sd = np.sqrt(np.diag(C))
     axes = {3: x[3] + np.linspace(-6, 6, 121) * sd[0], 4: x[4] + np.linspace(-6, 6, 121) * sd[1]}
-    pts, w = po.grid_posterior(mod, data, prior, x, axes)
+    pts, w = grid_posterior(mod, data, prior, x, axes)
     for k, i in enumerate(idx):
         m = float(w @ pts[:, i])
         s = float(np.sqrt(w @ (pts[:, i] - m) ** 2))

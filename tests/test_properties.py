@@ -28,7 +28,9 @@ from hypothesis import strategies as st
 
 from srbfdp.cli import main
 from srbfdp.errors import DesignError, InputError, UnitError
-from srbfdp.io.design import DesignLoader, describe_design, parse_design
+from srbfdp.io.design_yaml import DesignLoader
+from srbfdp.io.describe import describe_design
+from srbfdp.io.design import parse_design
 from srbfdp.io.firing import read_firing
 from srbfdp.motor import Motor
 from srbfdp.units import SI_UNITS, conversion, to_si

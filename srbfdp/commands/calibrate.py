@@ -64,7 +64,7 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
     """
     from .. import __version__
     from ..inference.calibrate import PRIOR_STD, WEB_SIGMA, calibrate_firings
-    from ..io.design import save_design
+    from ..io.design_save import save_design
 
     paths = [Path(p) for p in firing_paths]
     if not paths:

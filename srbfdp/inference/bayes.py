@@ -37,21 +37,10 @@ import numpy as np
 from scipy import linalg as sla
 
 from srbfdp.errors import ConvergenceError, InputError
-# the model builders and the data preparation have modules of their own; their names stay importable here
-from srbfdp.inference import models as _models, sampling as _sampling
-from srbfdp.inference.models import (
-    LinearDriftModel,
-    block_model,
-    linear_model,
-    ou_model,
-    polynomial_model,
-    scalar_model,
-    time_polynomial_model,
-)
-from srbfdp.inference.sampling import block_average_variance_factor, decimate_for_inference, uniform_step
+from .models import LinearDriftModel
+from .sampling import uniform_step
 
-__all__ = ["Posterior", "Increments", "infer", "infer_increments", "increments",
-           *_sampling.__all__, *_models.__all__]
+__all__ = ["Posterior", "Increments", "infer", "infer_increments", "increments"]
 
 #: Relative precision of the "flat" (improper) prior: this fraction of the data precision
 #: on each coefficient (scale-invariant, negligible, keeps the Cholesky factor defined).
@@ -163,7 +152,7 @@ def increments(x, h, model: LinearDriftModel, *, t=None) -> Increments:
 # sufficient statistics and the fixed point of Eq. 13-16
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class _Stats:
+class SufficientStats:
     """Sums over a set of increments: Srr (L,L), SUr (L,M,L), SUU (L,M,L,M), Sv (M,), K."""
 
     Srr: np.ndarray
@@ -188,12 +177,12 @@ class _Stats:
         return 0.5 * (E + E.T)
 
 
-def _stats(inc: Increments) -> _Stats:
+def sufficient_stats(inc: Increments) -> SufficientStats:
     K, L, M = inc.U.shape
     Uf = inc.U.reshape(K, L * M)
     SUU = (Uf.T @ Uf).reshape(L, M, L, M)
     SUr = (Uf.T @ inc.r).reshape(L, M, L)
-    return _Stats(inc.r.T @ inc.r, SUr, SUU, inc.v.sum(axis=0), K)
+    return SufficientStats(inc.r.T @ inc.r, SUr, SUU, inc.v.sum(axis=0), K)
 
 
 @dataclass(frozen=True)
@@ -255,7 +244,7 @@ class Posterior:
         }
 
 
-def _prior_precision(prior_mean, prior_cov, M):
+def prior_precision(prior_mean, prior_cov, M):
     """Prior mean and precision; precision None means flat."""
     m0 = np.zeros(M) if prior_mean is None else np.asarray(prior_mean, dtype=float).reshape(M)
     if prior_cov is None:
@@ -273,7 +262,7 @@ def _prior_precision(prior_mean, prior_cov, M):
     return m0, 0.5 * (prec + prec.T)
 
 
-def _chol_solve(A, b, what="posterior precision"):
+def chol_solve(A, b, what="posterior precision"):
     try:
         cf = sla.cho_factor(A)
     except np.linalg.LinAlgError as exc:
@@ -293,7 +282,7 @@ def _inv_spd(D, what="noise matrix D"):
     return sla.cho_solve(cf, np.eye(D.shape[0])), cf
 
 
-def _fixed_point(stats: _Stats, h, m0, prec0, *, D0=None, fix_D=False, max_iter=50, tol=1e-8,
+def fixed_point(stats: SufficientStats, h, m0, prec0, *, D0=None, fix_D=False, max_iter=50, tol=1e-8,
                  jacobian=True, variance_factor=1.0, scatter=None):
     """Iterate Eq. 13 (D) and Eq. 14-16 (c) to a fixed point.
 
@@ -314,7 +303,7 @@ def _fixed_point(stats: _Stats, h, m0, prec0, *, D0=None, fix_D=False, max_iter=
             A, w = A_d + prec, w_d
         else:
             A, w = A_d + prec0, w_d + prec0 @ m0
-        cf, c = _chol_solve(A, w)
+        cf, c = chol_solve(A, w)
         return c, cf, A_d, w_d
 
     def D_of(c):
@@ -385,7 +374,7 @@ def _solve_c_flat(stats, Dinv, h, jacobian):
     A_d, w_d = stats.normal(Dinv, h, jacobian)
     _check_identified(A_d)
     A = A_d + np.diag(FLAT_PRIOR_RELATIVE_PRECISION * np.diag(A_d))
-    cf, c = _chol_solve(A, w_d)
+    cf, c = chol_solve(A, w_d)
     return c, cf, A_d, w_d
 
 
@@ -476,15 +465,15 @@ def infer_increments(inc: Increments, model: LinearDriftModel, prior_mean=None, 
     M = model.n_coef
     if inc.K < M + 1:
         raise InputError(f"{inc.K} increments cannot determine {M} coefficients", field="x")
-    m0, prec0 = _prior_precision(prior_mean, prior_cov, M)
-    stats = _stats(inc)
+    m0, prec0 = prior_precision(prior_mean, prior_cov, M)
+    stats = sufficient_stats(inc)
 
     def scatter(c):      # direct residuals: no cancellation in Srr - ... for long series
         K, L, M = inc.U.shape
         res = inc.r - (inc.U.reshape(K * L, M) @ c).reshape(K, L)
         return res.T @ res
 
-    c, cov, D, n_iter, conv, _, _, E = _fixed_point(
+    c, cov, D, n_iter, conv, _, _, E = fixed_point(
         stats, inc.h, m0, prec0, D0=D0, fix_D=fix_D, max_iter=max_iter, tol=tol,
         jacobian=jacobian_term, variance_factor=float(increment_variance_factor), scatter=scatter)
     if raise_on_failure and not conv:

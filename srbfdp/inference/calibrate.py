@@ -61,8 +61,9 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..motor import Ablation, Motor
-from .bayes import (LinearDriftModel, _Stats, _chol_solve, _inv_spd, _stats, block_average_variance_factor,
-                    decimate_for_inference, increments)
+from .models import LinearDriftModel
+from .bayes import chol_solve, sufficient_stats, increments
+from .sampling import block_average_variance_factor, decimate_for_inference
 from .track import burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
 from ..numerics.threads import one_blas_thread
 
@@ -291,7 +292,7 @@ def _pooled_fit(incs, vfs, m0, P0, max_iter=100, tol=1e-10):
     """One coefficient vector, one D per firing: Eq. 13-16 iterated to a fixed point."""
     M = m0.size
     prec0 = np.linalg.inv(P0)
-    stats = [_stats(inc) for inc in incs]
+    stats = [sufficient_stats(inc) for inc in incs]
 
     def scatter(inc, c):
         res = inc.r[:, 0] - inc.U[:, 0, :] @ c
@@ -307,7 +308,7 @@ def _pooled_fit(incs, vfs, m0, P0, max_iter=100, tol=1e-10):
             Ad, wd = st.normal(np.array([[1.0 / D]]), inc.h, True)
             A += Ad
             w += wd
-        _, c_new = _chol_solve(0.5 * (A + A.T), w)
+        _, c_new = chol_solve(0.5 * (A + A.T), w)
         Ds_new = [inc.h / inc.K * scatter(inc, c_new) / vf for inc, vf in zip(incs, vfs)]
         done = it > 0 and np.max(np.abs(c_new - c)) < tol * (1 + np.max(np.abs(c))) and \
             max(abs(a - b) / b for a, b in zip(Ds_new, Ds)) < 1e-8

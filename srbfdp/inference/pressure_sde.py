@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..motor import Motor
-from .bayes import LinearDriftModel
+from .models import LinearDriftModel
 
 
 @dataclass(frozen=True)

@@ -35,13 +35,8 @@ from scipy import linalg as sla
 from scipy import stats as sps
 
 from srbfdp.errors import InputError
-from srbfdp.inference.bayes import (
-    LinearDriftModel,
-    _fixed_point,
-    _prior_precision,
-    _Stats,
-    increments,
-)
+from .models import LinearDriftModel
+from .bayes import fixed_point, prior_precision, SufficientStats, increments
 
 __all__ = ["WindowedPosterior", "infer_windows", "detect_changes", "diffusion_covariance",
            "DEFAULT_FALSE_ALARM"]
@@ -222,7 +217,7 @@ def infer_windows(t, x, model: LinearDriftModel, window: float, prior_mean=None,
     if W < 1:
         raise InputError(f"series of {inc.K} increments is shorter than one window ({n})",
                          field="window")
-    m_first, prec_first = _prior_precision(prior_mean, prior_cov, M)
+    m_first, prec_first = prior_precision(prior_mean, prior_cov, M)
     cov_first = None if prec_first is None else _spd_inverse(prec_first)
 
     mean = np.empty((W, M))
@@ -238,15 +233,15 @@ def infer_windows(t, x, model: LinearDriftModel, window: float, prior_mean=None,
     m_pr, prec_pr, cov_pr = m_first, prec_first, cov_first
     D_start = D0
     for k in range(W):
-        st = _Stats(Srr[k], SUr[k], SUU[k], Sv[k], n)
-        res = _fixed_point(st, h, m_pr, prec_pr, D0=D_start, fix_D=fix_D, max_iter=max_iter,
+        st = SufficientStats(Srr[k], SUr[k], SUU[k], Sv[k], n)
+        res = fixed_point(st, h, m_pr, prec_pr, D0=D_start, fix_D=fix_D, max_iter=max_iter,
                            tol=tol)
         if prec_pr is not None:
             q[k], dof[k] = _innovation(res[5], res[6], m_pr, cov_pr)
             prior_m[k] = m_pr
             if reset_on_change and dof[k] > 0 and q[k] > sps.chi2.isf(false_alarm, dof[k]):
                 reset[k] = True
-                res = _fixed_point(st, h, m_first, prec_first, D0=D0, fix_D=fix_D,
+                res = fixed_point(st, h, m_first, prec_first, D0=D0, fix_D=fix_D,
                                    max_iter=max_iter, tol=tol)
         c, P, D, it, ok = res[:5]
         mean[k], cov[k], Dw[k], n_iter[k], conv[k] = c, P, D, it, ok

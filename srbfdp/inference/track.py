@@ -46,7 +46,7 @@ import numpy as np
 
 from ..errors import InputError, OptionError
 from ..motor import Motor
-from .bayes import decimate_for_inference, block_average_variance_factor
+from .sampling import decimate_for_inference, block_average_variance_factor
 from .pressure_sde import PressureTerms, effective_throat_model, pressure_terms
 from .sequential import DEFAULT_FALSE_ALARM, WindowedPosterior, detect_changes, infer_windows
 from ..numerics.threads import one_blas_thread
@@ -253,7 +253,7 @@ def track(t, p, motor: Motor, *, window: float = DEFAULT_WINDOW, drift: float | 
     TrackResult
     """
     from ..diagnose.reconstruct import find_burn_window
-    from .bayes import uniform_step
+    from .sampling import uniform_step
 
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)

@@ -14,7 +14,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..errors import FiringFileError
-from .tables import _numeric, _Table, _to_si
+from .tables import numeric_column, RawTable, to_si_values
 
 MAX_GAP_SAMPLES = 5  # longest run of NaN samples bridged by interpolation
 MAX_GAP_FRACTION = 0.01  # most NaN samples bridged in total, as a fraction of all samples
@@ -41,7 +41,7 @@ EPOCH_MIN_S = 1.0e8
 _EPOCH_SCALES = ((1e18, "ns"), (1e15, "us"), (1e12, "ms"), (1e9, "s"))
 
 
-def _from_epoch(table: _Table, col: str, raw: np.ndarray, unit: str | None, notes: list[str]) -> np.ndarray:
+def _from_epoch(table: RawTable, col: str, raw: np.ndarray, unit: str | None, notes: list[str]) -> np.ndarray:
     """Epoch time stamps counted from the first sample (unit known), else an error asking for the unit."""
     from ..units import conversion
 
@@ -71,15 +71,15 @@ def _from_epoch(table: _Table, col: str, raw: np.ndarray, unit: str | None, note
     return raw - first
 
 
-def _clean_time(table: _Table, col: str, unit: str | None, notes: list[str]):
+def clean_time(table: RawTable, col: str, unit: str | None, notes: list[str]):
     """Time [s] with exact duplicate rows dropped; returns (time, kept row indices, unit)."""
-    raw, kind = _numeric(table, col, time=True)
+    raw, kind = numeric_column(table, col, time=True)
     if kind:
         notes.append(f"time: column {col!r} is a {kind}")
         unit = "s"
     else:
         raw = _from_epoch(table, col, raw, unit, notes)
-    t = _to_si(raw, unit, "time")
+    t = to_si_values(raw, unit, "time")
     bad = ~np.isfinite(t)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -123,7 +123,7 @@ def _clean_time(table: _Table, col: str, unit: str | None, notes: list[str]):
     return t, rows, unit
 
 
-def _clean_channel(table, col, values, t, rows, role, notes):
+def clean_channel(table, col, values, t, rows, role, notes):
     """Bridge short NaN gaps; returns (values, flags)."""
     x = values[rows]
     inf = np.isinf(x)
@@ -204,7 +204,7 @@ def hampel_spikes(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return out, med
 
 
-def _spikes(x, flags, role, col, despike, notes):
+def find_spikes(x, flags, role, col, despike, notes):
     spikes, med = hampel_spikes(x)
     n = int(spikes.sum())
     if n == 0:

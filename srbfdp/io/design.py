@@ -24,66 +24,10 @@ import numpy as np
 
 from .. import motor as m
 from ..errors import DesignError
-from ..physics import grain as g
-from ..physics.gas import vandenkerckhove
-from .design_schema import GrainSpec, MaterialSpec, TabSpec, _RateBase, validate_design
+from ..physics.grain_base import bates_curve, bates_free_volume, finocyl_curve
+from ..physics.gas import cstar_from_thermo
+from .design_schema import GrainSpec, MaterialSpec, TabSpec, RateBase, validate_design
 from .design_yaml import read_yaml
-
-# Re-exported, so that what was importable from srbfdp.io.design still is.
-from .describe import burn_time_estimate, describe_design, quasi_steady_pressure  # noqa: F401
-from .design_save import design_to_dict, save_design  # noqa: F401
-from .design_schema import (  # noqa: F401
-    MAX_MAGNITUDE,
-    AblationSpec,
-    AreaList,
-    BaselineSpec,
-    BatesSpec,
-    BurnRateSpec,
-    CaseSpec,
-    Conductivity,
-    CurveSpec,
-    Density,
-    DesignSpec,
-    Dimensionless,
-    FaultSiteSpec,
-    FinocylSpec,
-    GeometrySpec,
-    InhibitedEnds,
-    Length,
-    LengthList,
-    NozzleSpec,
-    Pressure,
-    PressureBound,
-    PropellantSpec,
-    RateSpec,
-    SpecificEnergy,
-    SpecificHeat,
-    Speed,
-    Temperature,
-    UncertaintySpec,
-    Volume,
-)
-from .design_yaml import DesignLoader  # noqa: F401
-
-#: Universal gas constant. [J/(kmol K)]
-R_UNIVERSAL = 8314.462618
-
-
-def cstar_from_thermo(flame_temperature: float, molar_mass: float, gamma: float) -> float:
-    """Characteristic velocity from thermochemistry [m/s] (MODEL.md symbols).
-
-    .. math:: c^* = \\frac{\\sqrt{R_g T_0}}{\\Gamma(\\gamma)}, \\quad R_g = \\frac{8314.462618}{M}
-
-    Parameters
-    ----------
-    flame_temperature : float
-        T0. [K]
-    molar_mass : float
-        M of the combustion products. [g/mol]
-    gamma : float
-        Ratio of specific heats. [-]
-    """
-    return float(math.sqrt(R_UNIVERSAL / molar_mass * flame_temperature) / vandenkerckhove(gamma))
 
 
 def check_tabs(tabs, *, source="", field="propellant.burn_rate") -> tuple[m.BurnRateTab, ...]:
@@ -104,7 +48,7 @@ def check_tabs(tabs, *, source="", field="propellant.burn_rate") -> tuple[m.Burn
     return tuple(tabs)
 
 
-def _tab(spec: _RateBase, *, source, field) -> m.BurnRateTab:
+def _tab(spec: RateBase, *, source, field) -> m.BurnRateTab:
     if (spec.a_ref is None) == (spec.a is None):
         raise DesignError("give exactly one of a_ref [m/s at p_ref] or a [m/(s Pa^n)]", source=source, field=field)
     a_ref = spec.a_ref if spec.a_ref is not None else spec.a * spec.p_ref**spec.n
@@ -157,13 +101,13 @@ def _grain(spec: GrainSpec, *, source) -> m.Grain:
                 field="grain.geometry.core_diameter",
             )
         if geo.type == "bates":
-            web, area = g.bates_curve(geo.outer_diameter, geo.core_diameter, geo.length, geo.segments, geo.inhibited_ends)
-            v0_geo = g.bates_free_volume(geo.core_diameter, geo.length, geo.segments)
+            web, area = bates_curve(geo.outer_diameter, geo.core_diameter, geo.length, geo.segments, geo.inhibited_ends)
+            v0_geo = bates_free_volume(geo.core_diameter, geo.length, geo.segments)
             kind = "BATES"
         else:
             if geo.fin_count and (geo.fin_width <= 0 or geo.fin_length <= 0):
                 raise DesignError("fins need fin_width > 0 and fin_length > 0", source=source, field="grain.geometry")
-            web, area, v0_geo = g.finocyl_curve(
+            web, area, v0_geo = finocyl_curve(
                 geo.outer_diameter,
                 geo.core_diameter,
                 geo.length,
@@ -217,7 +161,7 @@ def parse_design(mapping: dict, source: str = "") -> m.Motor:
             raise DesignError(
                 "required (or give flame_temperature [K] and molar_mass [g/mol] to derive it)", source=src, field="propellant.cstar"
             )
-        cstar = cstar_from_thermo(p.flame_temperature, p.molar_mass, p.gamma)
+        cstar = float(cstar_from_thermo(p.gamma, p.flame_temperature, p.molar_mass * 1e-3))  # the design states g/mol
     prop = m.Propellant(
         density=p.density,
         burn_rate=law,

@@ -28,7 +28,7 @@ from pydantic import (
 from .. import motor as m
 from ..errors import DesignError, UnitError, short_repr
 from .limits import MAX_FINS, MAX_MAP_DIM, MAX_QUANTITY_CHARS, MAX_SEGMENTS, MIN_MAP_DIM
-from ..physics import grain as g
+from ..physics.grain_base import MAP_DIM_DEFAULT
 from ..units import to_si
 
 #: No SI value of a design is this large; beyond it float arithmetic overflows (``x ** 2``).
@@ -130,7 +130,7 @@ def _non_negative_fields(*fields: str):
     return field_validator(*fields)(classmethod(check))
 
 
-class _RateBase(_Strict):
+class RateBase(_Strict):
     a_ref: Speed | None = None  # [m/s] at p_ref
     a: float | None = None  # [m/(s Pa^n)]
     p_ref: Pressure = m.P_REF_DEFAULT
@@ -150,11 +150,11 @@ class _RateBase(_Strict):
     _pos = _positive_fields("a_ref", "a", "p_ref")
 
 
-class RateSpec(_RateBase):
+class RateSpec(RateBase):
     """``{a_ref, p_ref, n}`` (or ``a`` in m/(s Pa^n) instead of ``a_ref``)."""
 
 
-class TabSpec(_RateBase):
+class TabSpec(RateBase):
     """One tab of a piecewise law: ``{a_ref, p_ref, n, p_min, p_max}``."""
 
     p_min: PressureBound = 0.0
@@ -229,7 +229,7 @@ class FinocylSpec(BatesSpec):
     fin_count: int = Field(ge=0, le=MAX_FINS)
     fin_width: Length = 0.0
     fin_length: Length = 0.0
-    map_dim: int = Field(g.MAP_DIM_DEFAULT, ge=MIN_MAP_DIM, le=MAX_MAP_DIM)
+    map_dim: int = Field(MAP_DIM_DEFAULT, ge=MIN_MAP_DIM, le=MAX_MAP_DIM)
 
 
 GeometrySpec = Annotated[

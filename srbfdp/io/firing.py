@@ -27,20 +27,12 @@ import pandas as pd
 from ..errors import FiringFileError, OptionError
 from ..results import Firing
 from ..units import SI_UNITS
-from .cleaning import _clean_channel, _clean_time, _spikes
+from .cleaning import clean_channel, clean_time, find_spikes
 from .columns import GAUGE_UNITS, ROLE_DIMENSION, find_columns, match_columns, unit_guesses
 from .formats import read_any_table
-from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, _numeric, _to_si
+from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, numeric_column, to_si_values
 
-# Re-exported, so that what was importable from srbfdp.io.firing still is.
-from .cleaning import (  # noqa: F401
-    HAMPEL_FLOOR,
-    HAMPEL_K,
-    HAMPEL_K_GLOBAL,
-    HAMPEL_MAX_RUN,
-    HAMPEL_WINDOW,
-    MAX_GAP_FRACTION,
-    MAX_GAP_SAMPLES,
+from .cleaning import (
     hampel_spikes,
 )
 
@@ -210,13 +202,13 @@ def read_firing(
     notes += cnotes
 
     tcol, tunit = mapping["time"]
-    t, rows, tunit = _clean_time(table, tcol, tunit, notes)
+    t, rows, tunit = clean_time(table, tcol, tunit, notes)
     columns = {"time": tcol}
     units = {"time": _unit_notes("time", tcol, tunit, notes)}
 
     pcol, punit = mapping["pressure"]
-    praw, _ = _numeric(table, pcol)
-    p = _to_si(praw, punit, "pressure")
+    praw, _ = numeric_column(table, pcol)
+    p = to_si_values(praw, punit, "pressure")
     columns["pressure"] = pcol
     units["pressure"] = _unit_notes("pressure", pcol, punit, notes)
     header_gauge = punit is not None and punit.strip().lower() in GAUGE_UNITS
@@ -224,8 +216,8 @@ def read_firing(
         p = p + ambient_pressure
         why = f"unit {punit!r}" if header_gauge else "--pressure-gauge"
         notes.append(f"pressure: gauge readings ({why}); added ambient {ambient_pressure:g} Pa")
-    p, flags = _clean_channel(table, pcol, p, t, rows, "pressure", notes)
-    p, flags = _spikes(p, flags, "pressure", pcol, despike, notes)
+    p, flags = clean_channel(table, pcol, p, t, rows, "pressure", notes)
+    p, flags = find_spikes(p, flags, "pressure", pcol, despike, notes)
     _check_magnitude(p, "pressure", pcol, punit, overrides, src)
 
     f = None
@@ -238,12 +230,12 @@ def read_firing(
         notes.append(f"thrust: read from {Path(thrust_path).name}")
     elif "thrust" in mapping:
         fcol, funit = mapping["thrust"]
-        fraw, _ = _numeric(table, fcol)
-        f = _to_si(fraw, funit, "thrust")
+        fraw, _ = numeric_column(table, fcol)
+        f = to_si_values(fraw, funit, "thrust")
         columns["thrust"] = fcol
         units["thrust"] = _unit_notes("thrust", fcol, funit, notes)
-        f, fflags = _clean_channel(table, fcol, f, t, rows, "thrust", notes)
-        f, fflags = _spikes(f, fflags, "thrust", fcol, despike, notes)
+        f, fflags = clean_channel(table, fcol, f, t, rows, "thrust", notes)
+        f, fflags = find_spikes(f, fflags, "thrust", fcol, despike, notes)
         _check_magnitude(f, "thrust", fcol, funit, overrides, src)
         flags = flags | fflags
     else:
@@ -285,14 +277,14 @@ def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
     )
     sub: list[str] = sub_table_notes + list(cnotes)
     tcol, tunit = mapping["time"]
-    tf, rows, tunit = _clean_time(table, tcol, tunit, sub)
+    tf, rows, tunit = clean_time(table, tcol, tunit, sub)
     fcol, funit = mapping["thrust"]
-    fraw, _ = _numeric(table, fcol)
-    f = _to_si(fraw, funit, "thrust")
+    fraw, _ = numeric_column(table, fcol)
+    f = to_si_values(fraw, funit, "thrust")
     unit = _unit_notes("thrust", fcol, funit, sub)
     _unit_notes("time", tcol, tunit, sub)
-    f, fflags = _clean_channel(table, fcol, f, tf, rows, "thrust", sub)
-    f, fflags = _spikes(f, fflags, "thrust", fcol, despike, sub)
+    f, fflags = clean_channel(table, fcol, f, tf, rows, "thrust", sub)
+    f, fflags = find_spikes(f, fflags, "thrust", fcol, despike, sub)
     _check_magnitude(f, "thrust", fcol, funit, overrides, src)
     notes += [f"thrust file: {n}" for n in sub]
     lo, hi = max(t[0], tf[0]), min(t[-1], tf[-1])

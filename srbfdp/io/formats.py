@@ -20,7 +20,7 @@ import zlib
 from pathlib import Path
 
 from ..errors import FiringFileError, OptionError, SrbfdpError
-from .tables import _NUMBER, CSV_SUFFIXES, PARQUET_SUFFIXES, _read_table, _Table
+from .tables import NUMBER_PATTERN, CSV_SUFFIXES, PARQUET_SUFFIXES, read_table, RawTable
 
 __all__ = ["COMPRESSED_SUFFIXES", "EXCEL_SUFFIXES", "read_any_table", "sniff"]
 
@@ -79,7 +79,7 @@ def _suffix(path: Path) -> tuple[str, str]:
     return (s[-1] if s else ""), (s[-2] if len(s) > 1 else "")
 
 
-def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[_Table, list[str]]:
+def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[RawTable, list[str]]:
     """The table of a firing file of any supported format, and notes on how it was read.
 
     Parameters
@@ -101,7 +101,7 @@ def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[_Tab
     path = Path(path)
     src = str(path)
     if not path.is_file() or path.stat().st_size == 0:
-        return _read_table(path, what), []  # missing, a folder, not a regular file, empty: its errors
+        return read_table(path, what), []  # missing, a folder, not a regular file, empty: its errors
     kind = sniff(path)
     last, before = _suffix(path)
     if last in _COMPRESSED:
@@ -125,11 +125,11 @@ def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[_Tab
     if last in PARQUET_SUFFIXES:
         if kind not in ("parquet", "binary"):
             raise _mismatch(src, f"'{last}'", kind)
-        return _read_table(path, what), []
+        return read_table(path, what), []
     if last in CSV_SUFFIXES:
         if kind not in ("text", "binary"):
             raise _mismatch(src, f"'{last}'", kind)
-        return _read_table(path, what), []
+        return read_table(path, what), []
     # another suffix (or none): go by the bytes
     if kind in ("gzip", "bzip2", "xz"):
         return _read_compressed(path, src, what, kind, "")
@@ -137,10 +137,10 @@ def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[_Tab
         return _read_excel(path, src, sheet)
     if kind == "ole":
         raise _mismatch(src, f"'{last or '(no suffix)'}'", kind)
-    return _read_table(path, what), []
+    return read_table(path, what), []
 
 
-def _read_compressed(path: Path, src: str, what: str, kind: str, inner: str) -> tuple[_Table, list[str]]:
+def _read_compressed(path: Path, src: str, what: str, kind: str, inner: str) -> tuple[RawTable, list[str]]:
     opener = {v[0]: v[1] for v in _COMPRESSED.values()}[kind]
     inner_suffix = inner if inner in CSV_SUFFIXES | PARQUET_SUFFIXES else ".csv"
     with tempfile.TemporaryDirectory(prefix="srbfdp-") as tmp:
@@ -161,14 +161,14 @@ def _read_compressed(path: Path, src: str, what: str, kind: str, inner: str) -> 
             msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise FiringFileError(f"not a readable {kind} file ({msg}); it may be truncated", source=src) from None
         try:
-            table = _read_table(out, what)
+            table = read_table(out, what)
         except SrbfdpError as exc:
             raise type(exc)(exc.message.replace(str(out), src), source=src, field=exc.field) from None
     table.source = src
     return table, [f"read as {kind}-compressed {inner_suffix.lstrip('.').upper()}"]
 
 
-def _read_excel(path: Path, src: str, sheet) -> tuple[_Table, list[str]]:
+def _read_excel(path: Path, src: str, sheet) -> tuple[RawTable, list[str]]:
     import pandas as pd
 
     try:
@@ -211,7 +211,7 @@ def _read_excel(path: Path, src: str, sheet) -> tuple[_Table, list[str]]:
     cols = list(frame.columns)
     if not cols:
         raise FiringFileError(f"{where} of the workbook is empty; expected a header row and data rows", source=src)
-    if all(_NUMBER.match(re.sub(r"\.\d+$", "", c)) for c in cols):
+    if all(NUMBER_PATTERN.match(re.sub(r"\.\d+$", "", c)) for c in cols):
         raise FiringFileError(
             f"the first row of {where} holds numbers ({', '.join(cols[:3])}), not column names; add a header "
             "row such as 'time_s, pressure_Pa, thrust_N'",
@@ -222,4 +222,4 @@ def _read_excel(path: Path, src: str, sheet) -> tuple[_Table, list[str]]:
     note = f"read {where} of the workbook"
     if len(names) > 1:
         note += f" ({'the first ' if sheet is None else ''}of {len(names)}: {names}; the others are not read)"
-    return _Table(frame, src, first_line=None), [note]
+    return RawTable(frame, src, first_line=None), [note]

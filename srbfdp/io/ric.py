@@ -21,7 +21,7 @@ What openMotor stores and how it is read:
   plus ``diameter``, ``length`` and (all but End Burner) ``inhibitedEnds``. Custom Grain (a
   DXF core) and other types are refused with a DesignError. Each grain burns out on its own;
   the motor's S_b(R) is the sum on a common web grid and its web the largest grain web
-  (:func:`srbfdp.physics.grain.combine_curves`). A motor of end burners only has no free volume
+  (:func:`srbfdp.physics.grain_base.combine_curves`). A motor of end burners only has no free volume
   at ignition, which the chamber model cannot start from: refused (write a YAML design with
   ``initial_free_volume``).
 - Free volume: the sum of the grains' port volumes. openMotor assumes no gap between grains
@@ -49,8 +49,12 @@ import yaml
 from .. import motor as m
 from ..errors import DesignError, short_repr
 from .limits import MAX_FINS, MAX_GRAINS, MAX_MAP_DIM, MAX_STAR_POINTS, MIN_MAP_DIM, check_count
-from ..physics import grain as g
-from .design import DesignLoader, check_tabs, cstar_from_thermo, read_yaml
+from ..physics.grain_analytic import conical_burn_area, conical_curve, end_burner_burn_area, end_burner_curve, rod_tube_burn_area, rod_tube_curve
+from ..physics.grain_base import MAP_DIM_DEFAULT, bates_burn_area, bates_curve, bates_free_volume, combine_curves, finocyl_curve
+from ..physics.grain_ports import c_grain_curve, d_grain_curve, moon_burner_curve, star_curve, x_core_curve
+from .design_yaml import DesignLoader, read_yaml
+from ..physics.gas import cstar_from_thermo
+from .design import check_tabs
 
 _GENERIC_STEMS = {"motor", "flight", "design", "ric"}
 
@@ -121,13 +125,13 @@ def _grain_curve(i: int, grain: dict, *, source):
     L = num("length")
     mm = lambda v: f"{v * 1e3:.1f}"  # noqa: E731
     if kind == "End Burner":
-        web, area, v0 = g.end_burner_curve(D, L)
-        return web, area, v0, f"End Burner D {mm(D)} mm L {mm(L)} mm", lambda R: g.end_burner_burn_area(R, D, L)
+        web, area, v0 = end_burner_curve(D, L)
+        return web, area, v0, f"End Burner D {mm(D)} mm L {mm(L)} mm", lambda R: end_burner_burn_area(R, D, L)
     inh_raw = props.get("inhibitedEnds", "Neither")
     inh = _INHIBITED.get(inh_raw.lower() if isinstance(inh_raw, str) else inh_raw) if isinstance(inh_raw, (str, int)) else None
     if inh is None:
         raise DesignError(f"inhibitedEnds {short_repr(inh_raw)} is not Neither, Top, Bottom or Both", source=source, field=pf + ".inhibitedEnds")
-    map_dim = check_count(props.get("mapDim", g.MAP_DIM_DEFAULT), field=pf + ".mapDim", lo=MIN_MAP_DIM, hi=MAX_MAP_DIM,
+    map_dim = check_count(props.get("mapDim", MAP_DIM_DEFAULT), field=pf + ".mapDim", lo=MIN_MAP_DIM, hi=MAX_MAP_DIM,
                           error=DesignError, source=source)
     head = f"{kind} D {mm(D)} mm L {mm(L)} mm"
     exact = None
@@ -135,44 +139,44 @@ def _grain_curve(i: int, grain: dict, *, source):
         dc = num("coreDiameter")
         smaller("coreDiameter", dc, D, "diameter")
     if kind == "BATES":
-        web, area = g.bates_curve(D, dc, L, 1, inh)
-        v0 = g.bates_free_volume(dc, L, 1)
+        web, area = bates_curve(D, dc, L, 1, inh)
+        v0 = bates_free_volume(dc, L, 1)
         desc = f"BATES D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm"
-        exact = lambda R: g.bates_burn_area(R, D, dc, L, 1, inh)  # noqa: E731
+        exact = lambda R: bates_burn_area(R, D, dc, L, 1, inh)  # noqa: E731
     elif kind == "Finocyl":
         nf = check_count(props.get("numFins", 0), field=pf + ".numFins", lo=0, hi=MAX_FINS, error=DesignError, source=source)
         fw = num("finWidth", positive=nf > 0)
         fl = num("finLength", positive=nf > 0)
-        web, area, v0 = g.finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim)
+        web, area, v0 = finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim)
         desc = f"Finocyl D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm {nf} fins {mm(fw)} x {mm(fl)} mm"
     elif kind == "Star Grain":
         num("numPoints")  # present and a number
         n = check_count(props["numPoints"], field=pf + ".numPoints", lo=1, hi=MAX_STAR_POINTS, error=DesignError, source=source)
         pl, pw = num("pointLength"), num("pointWidth")
-        web, area, v0 = g.star_curve(D, L, n, pl, pw, 1, inh, map_dim=map_dim)
+        web, area, v0 = star_curve(D, L, n, pl, pw, 1, inh, map_dim=map_dim)
         desc = f"{head} {n} points {mm(pl)} mm long, {mm(pw)} mm wide"
     elif kind == "X Core":
         sw, sl = num("slotWidth"), num("slotLength")
         smaller("slotWidth", sw, D, "diameter")
-        web, area, v0 = g.x_core_curve(D, L, sw, sl, 1, inh, map_dim=map_dim)
+        web, area, v0 = x_core_curve(D, L, sw, sl, 1, inh, map_dim=map_dim)
         desc = f"{head} slots {mm(sw)} x {mm(sl)} mm"
     elif kind == "C Grain":
         sw = num("slotWidth")
         so = num("slotOffset", positive=False, default=0.0)
         smaller("slotWidth", sw, D, "diameter")
         smaller("slotOffset", abs(so), D / 2, "the grain radius")
-        web, area, v0 = g.c_grain_curve(D, L, sw, so, 1, inh, map_dim=map_dim)
+        web, area, v0 = c_grain_curve(D, L, sw, so, 1, inh, map_dim=map_dim)
         desc = f"{head} slot {mm(sw)} mm wide, offset {mm(so)} mm"
     elif kind == "D Grain":
         so = num("slotOffset", positive=False, default=0.0)
         smaller("slotOffset", abs(so), D / 2, "the grain radius")
-        web, area, v0 = g.d_grain_curve(D, L, so, 1, inh, map_dim=map_dim)
+        web, area, v0 = d_grain_curve(D, L, so, 1, inh, map_dim=map_dim)
         desc = f"{head} flat at {mm(so)} mm"
     elif kind == "Moon Burner":
         off = num("coreOffset", positive=False, default=0.0)
         if off < 0:
             raise DesignError(f"coreOffset must be >= 0, got {off:g}", source=source, field=pf + ".coreOffset")
-        web, area, v0 = g.moon_burner_curve(D, L, dc, off, 1, inh, map_dim=map_dim)
+        web, area, v0 = moon_burner_curve(D, L, dc, off, 1, inh, map_dim=map_dim)
         desc = f"{head} core {mm(dc)} mm offset {mm(off)} mm"
     elif kind == "Rod and Tube":
         dr = num("rodDiameter")
@@ -180,9 +184,9 @@ def _grain_curve(i: int, grain: dict, *, source):
         smaller("rodDiameter", dr, dc, "coreDiameter")
         if not 0 <= ds < dr:
             raise DesignError(f"supportDiameter ({ds:g} m) must lie in [0, rodDiameter)", source=source, field=pf + ".supportDiameter")
-        web, area, v0 = g.rod_tube_curve(D, dc, dr, L, ds, 1, inh)
+        web, area, v0 = rod_tube_curve(D, dc, dr, L, ds, 1, inh)
         desc = f"{head} core {mm(dc)} mm rod {mm(dr)} mm support {mm(ds)} mm"
-        exact = lambda R: g.rod_tube_burn_area(R, D, dc, dr, L, ds, 1, inh)  # noqa: E731
+        exact = lambda R: rod_tube_burn_area(R, D, dc, dr, L, ds, 1, inh)  # noqa: E731
     else:  # Conical
         df = num("forwardCoreDiameter", positive=False)
         da = num("aftCoreDiameter", positive=False)
@@ -192,15 +196,15 @@ def _grain_curve(i: int, grain: dict, *, source):
             smaller(key, v, D, "diameter")
         if df == da == 0:
             raise DesignError("a conical core needs a core diameter > 0 at one end at least", source=source, field=pf)
-        web, area, v0 = g.conical_curve(D, df, da, L, inh)
+        web, area, v0 = conical_curve(D, df, da, L, inh)
         desc = f"{head} core {mm(df)} to {mm(da)} mm"
-        exact = lambda R: g.conical_burn_area(R, D, df, da, L, inh)  # noqa: E731
+        exact = lambda R: conical_burn_area(R, D, df, da, L, inh)  # noqa: E731
     return web, area, v0, desc, exact
 
 
 def ric_cstar(tab: dict) -> float:
     """openMotor's c* of a propellant tab [m/s]: sqrt(R T / M) / Gamma(k), R = 8314.462618 J/(kmol K)."""
-    return cstar_from_thermo(float(tab["t"]), float(tab["m"]), float(tab["k"]))
+    return float(cstar_from_thermo(float(tab["k"]), float(tab["t"]), float(tab["m"]) * 1e-3))  # openMotor: g/mol
 
 
 def parse_ric(data: dict, source: str = "") -> m.Motor:
@@ -220,7 +224,7 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
     cfg = body.get("config") or {}
     if not isinstance(cfg, dict):
         raise DesignError(f"expected a mapping, got {short_repr(cfg)}", source=src, field="data.config")
-    map_dim = check_count(cfg.get("mapDim", g.MAP_DIM_DEFAULT), field="data.config.mapDim", lo=MIN_MAP_DIM,
+    map_dim = check_count(cfg.get("mapDim", MAP_DIM_DEFAULT), field="data.config.mapDim", lo=MIN_MAP_DIM,
                           hi=MAX_MAP_DIM, error=DesignError, source=src)
     curves, v0, descs, exact = [], 0.0, [], []
     for i, gr in enumerate(grains):  # loop over a few grains
@@ -238,7 +242,7 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
             source=src,
             field="data.grains",
         )
-    web, area = g.combine_curves(curves, functions=exact) if len(curves) > 1 else curves[0]
+    web, area = combine_curves(curves, functions=exact) if len(curves) > 1 else curves[0]
     grain = m.Grain(
         web=np.asarray(web, float),
         area=np.asarray(area, float),

@@ -2,7 +2,7 @@
 
 The CSV dialect (separator, decimal comma, comment lines, encoding) is sniffed from the head of
 the file; a file that is not a table of numbers under a header line is a
-:class:`~srbfdp.errors.FiringFileError`. :class:`_Table` keeps the frame with the file line of
+:class:`~srbfdp.errors.FiringFileError`. :class:`RawTable` keeps the frame with the file line of
 its first data row, so that every later error can name the line.
 """
 
@@ -26,11 +26,11 @@ from .columns import ROLE_DIMENSION
 CSV_SUFFIXES = {".csv", ".txt", ".dat", ".tsv"}
 PARQUET_SUFFIXES = {".parquet", ".pq"}
 
-_NUMBER = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*$")
+NUMBER_PATTERN = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*$")
 
 
 @dataclass
-class _Table:
+class RawTable:
     frame: pd.DataFrame
     source: str
     first_line: int | None  # file line of the first data row (CSV), None for Parquet
@@ -130,7 +130,7 @@ def _check_header_width(path: Path, src: str, skip: int, sep: str, encoding: str
         )
 
 
-def _read_csv(path: Path, src: str) -> _Table:
+def _read_csv(path: Path, src: str) -> RawTable:
     opts = _sniff_csv(path, src)
     try:
         with warnings.catch_warnings():
@@ -155,7 +155,7 @@ def _read_csv(path: Path, src: str) -> _Table:
             source=src,
         ) from None
     frame.columns = [str(c).strip() for c in frame.columns]
-    return _Table(frame, src, first_line=opts["skiprows"] + 2)
+    return RawTable(frame, src, first_line=opts["skiprows"] + 2)
 
 
 def _parquet_width(path: Path) -> int | None:
@@ -168,7 +168,7 @@ def _parquet_width(path: Path) -> int | None:
         return None
 
 
-def _read_parquet(path: Path, src: str) -> _Table:
+def _read_parquet(path: Path, src: str) -> RawTable:
     width = _parquet_width(path)
     if width is not None and width > MAX_COLUMNS:
         raise FiringFileError(f"the file has {width} columns, more than the limit of {MAX_COLUMNS}; "
@@ -183,10 +183,10 @@ def _read_parquet(path: Path, src: str) -> _Table:
         ) from None
     frame = frame.reset_index(drop=True)
     frame.columns = [str(c).strip() for c in frame.columns]
-    return _Table(frame, src, first_line=None)
+    return RawTable(frame, src, first_line=None)
 
 
-def _read_table(path, what: str = "firing file") -> _Table:
+def read_table(path, what: str = "firing file") -> RawTable:
     path = Path(path)
     src = str(path)
     st = check_regular_file(path, FiringFileError, what=what)  # missing, a folder, a device or a FIFO
@@ -194,7 +194,7 @@ def _read_table(path, what: str = "firing file") -> _Table:
         raise FiringFileError("the file is empty; expected a header line and data rows", source=src)
     table = _read_parquet(path, src) if _kind(path) == "parquet" else _read_csv(path, src)
     names = list(table.frame.columns)
-    if names and all(_NUMBER.match(re.sub(r"\.\d+$", "", n)) for n in names):
+    if names and all(NUMBER_PATTERN.match(re.sub(r"\.\d+$", "", n)) for n in names):
         raise FiringFileError(
             f"the first line holds numbers ({', '.join(names[:3])}), not column names; add a "
             "header line such as 'time_s,pressure_Pa,thrust_N'",
@@ -207,7 +207,7 @@ def _read_table(path, what: str = "firing file") -> _Table:
     return table
 
 
-def _numeric(table: _Table, col: str, *, time: bool = False) -> tuple[np.ndarray, str | None]:
+def numeric_column(table: RawTable, col: str, *, time: bool = False) -> tuple[np.ndarray, str | None]:
     """Column as float64 (NaN where empty); text cells are an error naming the row."""
     s = table.frame[col]
     if isinstance(s, pd.DataFrame):  # duplicate header
@@ -238,7 +238,7 @@ def _numeric(table: _Table, col: str, *, time: bool = False) -> tuple[np.ndarray
     return coerced.to_numpy(dtype=np.float64, na_value=np.nan), None
 
 
-def _to_si(raw: np.ndarray, unit: str | None, role: str) -> np.ndarray:
+def to_si_values(raw: np.ndarray, unit: str | None, role: str) -> np.ndarray:
     """Values of a ``role`` column in ``unit`` to SI (``unit`` None: already SI)."""
     if unit is None:
         return raw

@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import ConvergenceError, OptionError
 from ..motor import Motor
 from ..physics import ablation, burn
-from ..physics.burn import _cumtrapz
+from ..physics.burn import cumtrapz
 from ..physics import hole as hole_geom
 from .ldpm import FaultSpec, SimulationResult, estimate_burn_time, thrust_components
 
@@ -62,7 +62,7 @@ def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
             rate = heat.wall_heating_rate(q, metal)
             theta = np.zeros_like(t)
             i0 = int(np.argmax(open_)) if open_.any() else t.size
-            theta[i0:] = _cumtrapz(rate[i0:], t[i0:])  # theta(t0) = 0: the wall starts cold
+            theta[i0:] = cumtrapz(rate[i0:], t[i0:])  # theta(t0) = 0: the wall starts cold
             t_s = np.where(t > fault.onset, metal.initial_temperature + theta / np.sqrt(dt_since), metal.initial_temperature)
             t_s = np.minimum(t_s, metal.melting_point)
         molten = np.flatnonzero(open_ & (t_s >= metal.melting_point))
@@ -82,7 +82,7 @@ def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
                                  recovery=fault.recovery)
         q = q + heat.radiative_flux(p, pr.flame_temperature, metal.melting_point, pr.aluminum_fraction)
         speed = heat.erosion_speed(q, metal)
-    r = r + _cumtrapz(np.where(grow, speed, 0.0), t)
+    r = r + cumtrapz(np.where(grow, speed, 0.0), t)
     return np.minimum(np.where(open_, r, 0.0), r_max), melt
 
 
@@ -127,7 +127,7 @@ def simulate_self_consistent(
     was_burning = np.ones(t.size, dtype=bool)
     t_bo_prev = -1.0
     for sweep in range(max_sweeps):
-        R = _cumtrapz(law.rate(p), t)
+        R = cumtrapz(law.rate(p), t)
         burning = R < web_max
         R = np.minimum(R, web_max)
         s_b = np.where(burning, motor.grain.burn_area(R), 0.0)
@@ -168,7 +168,7 @@ def simulate_self_consistent(
     return SimulationResult(
         time=t, pressure=p, density=rho, web=R, free_volume=motor.grain.free_volume(R), burn_area=s_b,
         throat_radius=r_t, throat_area=s_t, hole_radius=r_h, hole_area=s_h, thrust_nozzle=f_noz,
-        thrust_hole=f_hole, thrust=f_cell, mass_expelled=_cumtrapz(mdot, t), burnout_s=burnout, melt_s=melt,
+        thrust_hole=f_hole, thrust=f_cell, mass_expelled=cumtrapz(mdot, t), burnout_s=burnout, melt_s=melt,
         fault=fault, solver="self-consistent", n_rhs=len(residuals),
         notes=tuple(f"sweep {i + 1}: residual {r:.3e}" for i, r in enumerate(residuals)),
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..motor import Ablation
-from .burn import _cumtrapz
+from .burn import cumtrapz
 
 
 def ablation_rate(radius, pressure, initial_radius, ablation: Ablation):
@@ -71,6 +71,6 @@ def radius_from_pressure(time, pressure, initial_radius, ablation: Ablation):
     b = ablation.beta
     if ablation.v_ref == 0.0:
         return np.full(p.shape, r0)
-    integral = _cumtrapz((p / ablation.p_ref) ** (1.0 - b), time)
+    integral = cumtrapz((p / ablation.p_ref) ** (1.0 - b), time)
     r_pow = r0 ** (1.0 + b) + (1.0 + b) * ablation.v_ref * r0**b * integral
     return np.maximum(r_pow, 0.0) ** (1.0 / (1.0 + b))

@@ -12,7 +12,7 @@ import numpy as np
 from ..motor import BurnRateLaw
 
 
-def _cumtrapz(y, x):
+def cumtrapz(y, x):
     """Cumulative trapezoid integral of y over x, starting at 0 (same length as x)."""
     y = np.asarray(y, dtype=float)
     x = np.asarray(x, dtype=float)
@@ -109,4 +109,4 @@ def web_from_pressure(time, pressure, burn_rate_law: BurnRateLaw):
         Web burned R(t). [m]
     """
     rb = burn_rate_law.rate(np.maximum(np.asarray(pressure, dtype=float), 0.0))
-    return _cumtrapz(rb, time)
+    return cumtrapz(rb, time)

@@ -1,7 +1,7 @@
 r"""The data of the growth-model fits: increments of the decimated pressure and Eq. 20's known terms.
 
 Data: the measured pressure over the fit window ``[start, at]``, block-averaged
-(:func:`srbfdp.inference.bayes.decimate_for_inference`) to a step H close to the chamber's
+(:func:`srbfdp.inference.sampling.decimate_for_inference`) to a step H close to the chamber's
 pressure relaxation time tau_p = tau0/(1 - n). Why that step: without process noise the
 increments' scatter is sensor noise, whose differences are anti-correlated; treating them as
 independent (as Eq. 12 does) overstates the noise of slow parameters by about 2/(lambda H)
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..inference.bayes import decimate_for_inference
+from ..inference.sampling import decimate_for_inference
 from ..inference.pressure_sde import PressureTerms
 from ..motor import Motor
 

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..motor import FaultSite, Motor
 from ..physics import hole as hole_geom
-from .growth import PhysicalGrowth, PolynomialGrowth
+from .growth import PhysicalGrowth
 
 __all__ = ["StartState", "Forecast", "forecast", "quantiles", "QUANTILES"]
 

@@ -51,7 +51,7 @@ class GrowthPosterior:
         if self.particles is not None:
             idx = rng.choice(self.weights.size, size=n, replace=True, p=self.weights)
             return self.particles[idx]
-        L = _chol_psd(self.cov)
+        L = chol_psd(self.cov)
         return self.mean[None, :] + rng.standard_normal((n, self.mean.size)) @ L.T
 
     def parameters(self) -> dict[str, Any]:
@@ -73,7 +73,7 @@ class GrowthPosterior:
                 "n_params": int(self.mean.size), "K": self.K}
 
 
-def _chol_psd(cov):
+def chol_psd(cov):
     c = 0.5 * (np.asarray(cov) + np.asarray(cov).T)
     w, V = np.linalg.eigh(c)
     w = np.maximum(w, 1e-300)

@@ -28,7 +28,7 @@ from scipy import optimize
 from ..motor import Motor
 from .fit_data import FitData, batch_log_likelihood
 from .growth import PhysicalGrowth
-from .growth_posterior import GrowthPosterior, _chol_psd
+from .growth_posterior import GrowthPosterior, chol_psd
 
 __all__ = ["PhysicalPrior", "physical_prior", "hole_area_on_data", "log_posterior", "fit_physical",
            "importance_correct", "grid_posterior"]
@@ -277,7 +277,7 @@ def fit_physical(data: FitData, model: PhysicalGrowth, prior: PhysicalPrior, *, 
 
 
 def _mvt_draw(mean, cov, n, nu, rng):
-    L = _chol_psd(cov)
+    L = chol_psd(cov)
     z = rng.standard_normal((n, mean.size)) @ L.T
     g = rng.chisquare(nu, n) / nu
     return mean + z / np.sqrt(g)[:, None]

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from ..inference.bayes import LinearDriftModel, infer
+from ..inference.models import LinearDriftModel
+from ..inference.bayes import infer
 from ..inference.pressure_sde import PressureTerms
 from .fit_data import FitData, batch_log_likelihood
 from .growth import PolynomialGrowth

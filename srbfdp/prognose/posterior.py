@@ -1,7 +1,7 @@
 r"""Posterior of the growth-model parameters from the pressure increments (MODEL.md 'Prognostics',
 Eq. 20 with Eq. 12-16; paper Sec. 7).
 
-The parts, one module each (every name is importable from here):
+The parts, one module each:
 
 - :mod:`.fit_data`: the data, the measured pressure over the fit window block-averaged to a
   step near the pressure relaxation time, Eq. 20's known terms there (with a temperature
@@ -20,27 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-# the data and the fits have modules of their own; every name this module had stays importable here
-from .fit_data import COOLING_WINDOW_S, FitData, batch_log_likelihood, cooling_factor, decimation_factor, prepare
 from .growth_posterior import GrowthPosterior
-from .physical_fit import (PhysicalPrior, fit_physical, grid_posterior, hole_area_on_data, importance_correct,
-                           log_posterior, physical_prior)
-from .polynomial_fit import POLY_PRIOR_SD, fit_polynomial, polynomial_drift_model
 
-__all__ = [
-    "FitData",
-    "prepare",
-    "batch_log_likelihood",
-    "PhysicalPrior",
-    "physical_prior",
-    "GrowthPosterior",
-    "fit_polynomial",
-    "fit_physical",
-    "log_posterior",
-    "grid_posterior",
-    "choose",
-    "decimation_factor",
-]
+__all__ = ["choose"]
 
 
 def choose(fits: list[GrowthPosterior]) -> tuple[GrowthPosterior, dict[str, dict[str, float]]]:

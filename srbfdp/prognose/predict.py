@@ -19,7 +19,12 @@ from ..errors import ConvergenceError, OptionError, SrbfdpError
 from ..motor import Motor
 from ..numerics.threads import one_blas_thread
 from ..results import AnalysisResult, Firing
-from . import growth, posterior as po
+from . import growth
+from .fit_data import decimation_factor, prepare
+from .growth_posterior import GrowthPosterior
+from .physical_fit import fit_physical, physical_prior
+from .polynomial_fit import fit_polynomial
+from .posterior import choose
 from .forecast import Forecast, StartState, forecast
 
 __all__ = ["MODELS", "Prediction", "PredictionSeries", "predict_firing", "predict_series", "replay_cutoffs", "PRE_ONSET_LOOKBACK_S", "TRUTH_HALF_WINDOW_S"]
@@ -48,7 +53,7 @@ class Prediction:
     to_s: float
     model_option: str
     kind: str  # nominal | polynomial | physical
-    chosen: po.GrowthPosterior | None
+    chosen: GrowthPosterior | None
     forecast: Forecast
     samples_at_to: np.ndarray
     onset_s: float | None
@@ -151,7 +156,7 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
         raise OptionError(f"{at:g} s is before the ignition ({an.ignition_s:.3f} s)", field="--at")
     cal = an.calibration
     h = float(np.median(np.diff(cut.time)))
-    factor = po.decimation_factor(motor, h)
+    factor = decimation_factor(motor, h)
     start = start_state(cut, motor, an.ignition_s, cal, factor)
     notes: list[str] = []
     onset = an.breach.onset_s if an.breach.detected else None
@@ -170,39 +175,39 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
                            flow_scale=float(cal.get("flow_scale") or 1.0), baseline=motor.baseline)
     cal_end = (cal.get("window_s") or [an.ignition_s, an.ignition_s])[1]
     w0 = max(float(cal_end), onset - PRE_ONSET_LOOKBACK_S)
-    data = po.prepare(cut.time, cut.pressure, terms, w0, at, factor)
+    data = prepare(cut.time, cut.pressure, terms, w0, at, factor)
     if data.K < 12:
         raise OptionError(f"too little data between {w0:.3f} s and --at {at:g} s for the fit ({data.K} steps of "
                           f"{data.h * 1e3:.1f} ms); choose a later --at", field="--at")
     want_poly, phys = _candidates(motor, model, an, notes)
-    fits: list[po.GrowthPosterior] = []
+    fits: list[GrowthPosterior] = []
     if want_poly:
         max_area = max((s.max_area for s in motor.fault_sites if np.isfinite(s.max_area)), default=3 * motor.nozzle.throat_area)
         poly = growth.PolynomialGrowth(t0=onset, t_scale=max(at - onset, data.h), throat_area0=motor.nozzle.throat_area,
                                        max_area=max_area)
         try:
-            fits.append(po.fit_polynomial(data, poly))
+            fits.append(fit_polynomial(data, poly))
         except (ConvergenceError, np.linalg.LinAlgError) as exc:
             notes.append(f"polynomial model not fitted: {exc}")
     sel = (cut.time > onset - 0.2) & (cut.time <= onset)
     p_onset = float(np.median(cut.pressure[sel])) if sel.any() else float(start.pressure)
     phys_fits = []
     for m in phys:
-        prior = po.physical_prior(motor, m, (w0, at), p_onset)
-        phys_fits.append((m, prior, po.fit_physical(data, m, prior)))
+        prior = physical_prior(motor, m, (w0, at), p_onset)
+        phys_fits.append((m, prior, fit_physical(data, m, prior)))
     # a second pass started from the sister models' maxima on the same site: the delay and breach
     # time are shared, and one law's optimum is a good start for the other's
     for i, (m, prior, fit) in enumerate(phys_fits):
         sisters = [g.map for (mm, _, g) in phys_fits if mm.site is m.site and mm is not m and g.map is not None]
         if sisters:
-            probe = po.fit_physical(data, m, prior, extra_starts=sisters, use_grid=False, importance=0)
+            probe = fit_physical(data, m, prior, extra_starts=sisters, use_grid=False, importance=0)
             if probe.log_likelihood + probe.log_prior > fit.log_likelihood + fit.log_prior + 1e-6:
-                phys_fits[i] = (m, prior, po.fit_physical(data, m, prior, extra_starts=sisters + [fit.map]))
+                phys_fits[i] = (m, prior, fit_physical(data, m, prior, extra_starts=sisters + [fit.map]))
     fits.extend(f for (_, _, f) in phys_fits)
     if not fits:
         raise ConvergenceError("no growth model could be fitted")
     timings["fit_s"] = _time.perf_counter() - t1
-    best, scores = po.choose(fits)
+    best, scores = choose(fits)
     for f in fits:
         notes.extend(f"{f.label}: {n}" for n in f.notes)
     runner_up = sorted((s["probability"], k) for k, s in scores.items() if k != best.label)

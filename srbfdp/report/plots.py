@@ -40,7 +40,7 @@ def figure_png(fig: Figure) -> bytes:
     return buf.getvalue()
 
 
-def _secondary(ax, factor: float, label: str):
+def secondary_axis(ax, factor: float, label: str):
     sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda v: v / factor))
     sec.set_ylabel(label)
     return sec
@@ -108,7 +108,7 @@ def pressure_figure(result: AnalysisResult) -> Figure:
             _line(ax, t, np.where(part, pm, np.nan), 1e-6, color="tab:orange", lw=0.8, ls=":", alpha=0.5)
     _line(ax, t, np.where(inside, pm, np.nan), 1e-6, color="tab:orange", lw=1.2, ls="--", label="nominal model")
     _onset(ax, result)
-    _secondary(ax, _MPA_TO_PSI, "pressure [psi]")
+    secondary_axis(ax, _MPA_TO_PSI, "pressure [psi]")
     _finish(ax, f"Chamber pressure: {_name(result)}", "pressure (absolute) [MPa]")
     return fig
 
@@ -152,7 +152,7 @@ def hole_area_figure(result: AnalysisResult) -> Figure:
                   label="held after the window")
     ax.axhline(0.0, color="0.4", lw=0.6)
     _onset(ax, result)
-    _secondary(ax, _MM2_TO_IN2, "hole area [in$^2$]")
+    secondary_axis(ax, _MM2_TO_IN2, "hole area [in$^2$]")
     _finish(ax, f"Case-breach hole area (Algorithm C, {rec.method})", "hole area [mm$^2$]")
     return fig
 
@@ -172,7 +172,7 @@ def thrust_figure(result: AnalysisResult) -> Figure:
     site = f", site {th.site}" if th.site else ""
     _line(ax, th.time, th.axial_model, 1e-3, color="k", lw=1.0, ls="--", label=f"load-cell model{site}")
     _onset(ax, result)
-    _secondary(ax, _KN_TO_LBF, "thrust [lbf]")
+    secondary_axis(ax, _KN_TO_LBF, "thrust [lbf]")
     _finish(ax, "Thrust decomposition", "thrust [kN]")
     return fig
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .decimate import decimate_for_plot
-from .plots import N_OUT, _secondary, new_figure
+from .plots import N_OUT, secondary_axis, new_figure
 from .summary import M2_PER_IN2, PA_PER_PSI
 
 __all__ = ["fan_chart", "horizon_distribution", "prognosis_figures"]
@@ -54,10 +54,10 @@ def fan_chart(pred, reconstruction=None, firing=None, title: str = ""):
         ax.grid(True, alpha=0.35)
         ax.legend(loc="best", fontsize="small")
     ax1.set_ylabel("hole area [mm$^2$]")
-    _secondary(ax1, _MM2_TO_IN2, "[in$^2$]")
+    secondary_axis(ax1, _MM2_TO_IN2, "[in$^2$]")
     ax1.set_title(title or f"Prognosis from {pred.at_s:.2f} s ({pred.chosen.label if pred.chosen else pred.kind})")
     ax2.set_ylabel("chamber pressure [MPa]")
-    _secondary(ax2, _MPA_TO_PSI, "[psi]")
+    secondary_axis(ax2, _MPA_TO_PSI, "[psi]")
     ax2.set_xlabel("time [s]")
     return fig
 
