@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_inference.py``. Prints the wall time of
 
-* ``infer`` on 1e5 samples of a 1-D model with 6 coefficients (time polynomial, MODEL.md Eq. 20),
+* ``infer`` on 1e5 samples of a 1-D model with 6 coefficients (time polynomial, docs/model.md Eq. 20),
 * ``infer_windows`` on a 12 s / 1 kHz series with 0.1 s windows (120 windows), same model,
 * ``infer`` on 1.2e6 samples (the size of a full firing).
 """

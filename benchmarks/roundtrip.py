@@ -5,7 +5,6 @@ Run: python benchmarks/roundtrip.py [--quick]
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 

@@ -2,7 +2,7 @@
 # campaign's settings with its data; options given on the command line win over the file.
 # Plain numbers are SI; times accept units ("2.5 s", "250 ms").
 
-# Algorithm C variant (MODEL.md, Algorithm C step 4):
+# Algorithm C variant (docs/model.md, Algorithm C step 4):
 #   quasi-steady: s_et = c* rho_p S_b r_b / p                      (the paper)
 #   dynamic:      s_et = c* [(rho_p - rho) S_b r_b - V/(kappa R_g T0) dp/dt] / p
 # The dp/dt window follows the chamber time constant and the sampling step (not a setting).

@@ -14,6 +14,7 @@ import typer
 
 from . import __version__
 from .errors import OptionError, SrbfdpError
+from .units import MPA, PSI
 
 app = typer.Typer(
     name="srbfdp",
@@ -39,15 +40,18 @@ ThrustUnitOpt = Annotated[Optional[str], typer.Option("--thrust-unit", help="Uni
 GaugeOpt = Annotated[bool, typer.Option("--pressure-gauge", help="Pressure is gauge: add the ambient pressure.")]
 ThrustFileOpt = Annotated[Optional[Path], typer.Option("--thrust-file", help="Thrust in a separate file (time, thrust).")]
 DespikeOpt = Annotated[bool, typer.Option("--despike", help="Replace isolated DAQ spikes (Hampel filter).")]
+SheetOpt = Annotated[Optional[str], typer.Option("--sheet", help="Sheet of an .xlsx workbook, by name or 0-based index (default the first).")]
+RateOpt = Annotated[Optional[float], typer.Option("--rate", help="Sampling rate [Hz] of a file with no time column: t = i / rate.")]
 
 
-def _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, gauge, thrust_file, despike):
+def _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, gauge, thrust_file, despike,
+            sheet=None, rate=None):
     from .commands.common import ReaderOptions
 
     return ReaderOptions(
         time_col=time_col, pressure_col=pressure_col, thrust_col=thrust_col, time_unit=time_unit,
         pressure_unit=pressure_unit, thrust_unit=thrust_unit, pressure_gauge=gauge,
-        thrust_path=str(thrust_file) if thrust_file else None, despike=despike,
+        thrust_path=str(thrust_file) if thrust_file else None, despike=despike, sheet=sheet, rate=rate,
     )
 
 
@@ -64,7 +68,7 @@ def _parse_quantity(value: str | None, dimension: str, option: str) -> float | N
 
 
 def parse_time(value: str | None, option: str) -> float | None:
-    """``8``, ``8s``, ``8 s``, ``250ms`` -> seconds (CONTRACT.md)."""
+    """``8``, ``8s``, ``8 s``, ``250ms`` -> seconds (docs/cli.md, 'Times and lengths')."""
     return _parse_quantity(value, "time", option)
 
 
@@ -149,17 +153,13 @@ def simulate(
     from .commands.simulate import simulate_to_file
 
     spec = None
-    if fault is not None:
-        if onset is None:
-            raise OptionError("a fault needs --onset", field="--onset")
-        spec = {
+    if fault is not None or any(v is not None for v in (onset, delay, erosion_rate, initial_radius)):
+        spec = {  # checked (a site and an onset, their ranges) by simulate_to_file
             "site": fault, "onset": parse_time(onset, "--onset"),
             "initial_radius": parse_length(initial_radius, "--initial-radius") or 1e-3,
             "delay": parse_time(delay, "--delay"), "erosion_rate": parse_speed(erosion_rate, "--erosion-rate"),
             "erosion_exponent": erosion_exponent,
         }
-    elif any(v is not None for v in (onset, delay, erosion_rate, initial_radius)):
-        raise OptionError("fault options need --fault SITE", field="--fault")
     sim, m, truth = simulate_to_file(
         motor, out, duration=parse_time(duration, "--duration"), rate=rate, fault=spec,
         pressure_noise=pressure_noise, thrust_noise=thrust_noise, process_noise=process_noise, seed=seed,
@@ -167,9 +167,52 @@ def simulate(
     )
     c = _console()
     c.print(f"wrote {out} ({sim.time.size} samples, {sim.time[-1]:.2f} s) and {truth.name}")
-    c.print(f"peak pressure {sim.pressure.max() / 1e6:.3f} MPa ({sim.pressure.max() / 6894.757:.0f} psi), "
+    c.print(f"peak pressure {sim.pressure.max() / MPA:.3f} MPa ({sim.pressure.max() / PSI:.0f} psi), "
             f"burnout {sim.burnout_s if sim.burnout_s is None else round(sim.burnout_s, 3)} s, "
             f"max hole area {sim.hole_area.max() * 1e6:.1f} mm^2")
+    from .diagnose.ballistics import ballistic_figures, format_ballistics, propellant_mass
+
+    c.print(format_ballistics(ballistic_figures(
+        sim.time, sim.pressure, sim.thrust, throat_area_m2=m.nozzle.throat_area,
+        propellant_mass_kg=propellant_mass(m), ambient=m.ambient_pressure)), highlight=False)
+
+
+@app.command()
+def export(
+    firing: Annotated[Path, typer.Argument(help="Firing file (.csv, .xlsx ...) or a .eng file to write again.")],
+    eng: Annotated[Path, typer.Option("--eng", help="RASP .eng file to write.")],
+    motor: MotorOpt = None,
+    name: Annotated[Optional[str], typer.Option("--name", help="Motor name in the .eng header (one word). Default: the firing's stem.")] = None,
+    delays: Annotated[str, typer.Option("--delays", help="Ejection delays in s, '-'-separated (0, 6-10) or P (plugged).")] = "0",
+    max_points: Annotated[int, typer.Option("--max-points", help="Most curve points (32 is the classic limit of some simulators).")] = 32,
+    propellant_mass: Annotated[Optional[str], typer.Option("--propellant-mass", help="Propellant mass (e.g. 0.353kg). Default: the design's.")] = None,
+    total_mass: Annotated[Optional[str], typer.Option("--total-mass", help="Loaded motor mass (e.g. 1.2kg). Default: the propellant mass.")] = None,
+    diameter: Annotated[Optional[str], typer.Option("--diameter", help="Motor diameter (e.g. 54mm). Default: the grain's outer diameter.")] = None,
+    length: Annotated[Optional[str], typer.Option("--length", help="Motor length (e.g. 300mm). Default: the grain stack's length.")] = None,
+    maker: Annotated[str, typer.Option("--maker", help="Maker in the .eng header (one word).")] = "srbfdp",
+    force: Annotated[bool, typer.Option("--force", help="Replace a .eng file srbfdp wrote (never one of yours).")] = False,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    sheet: SheetOpt = None,
+):
+    """Write a firing's thrust curve as a RASP .eng file (measured thrust, or the modelled one without a load cell).
+
+    Example: srbfdp export sample_firings/nominal.csv --eng nominal.eng --name SRB-1 --delays 0
+    """
+    from .commands.export import export_eng
+
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet)
+    run = export_eng(
+        firing, eng, motor_path=motor, name=name, delays=delays, max_points=max_points, force=force, reader=reader,
+        propellant_mass=_parse_quantity(propellant_mass, "mass", "--propellant-mass"),
+        total_mass=_parse_quantity(total_mass, "mass", "--total-mass"),
+        diameter=parse_length(diameter, "--diameter"), length=parse_length(length, "--length"), maker=maker,
+    )
+    for note in run.notes:
+        print(f"srbfdp: note: {note}", file=sys.stderr)
+    print(f"wrote {run.out}: {run.time.size} points, {run.source} thrust, total impulse {run.impulse_written_Ns:.1f} N s "
+          f"(trace {run.impulse_trace_Ns:.1f} N s), peak {run.thrust.max():.1f} N")
 
 
 @app.command()
@@ -185,6 +228,10 @@ def analyze(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    sheet: SheetOpt = None,
+    rate: RateOpt = None,
+    propellant_mass: Annotated[Optional[str], typer.Option("--propellant-mass", help="Propellant mass for c* and I_sp (e.g. 1.2kg, 350g). Default: the design's.")] = None,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Draw no figures (faster; for CI): tables, summary.json and index.html without images.")] = False,
 ):
     """Reconstruct the hole area (Algorithm C), find a breach, tell the fault mode, write a report.
 
@@ -192,14 +239,13 @@ def analyze(
     """
     from .commands.analyze import analyze as run_analyze
 
-    if calibrate_on and calibrate_until:
-        raise OptionError("use either --calibrate-on or --calibrate-until, not both", field="--calibrate-until")
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
     with _Stages(firing) as stages:
         run = run_analyze(
             firing, motor_path=motor, out=out, force=force, method=method, calibrate_on=calibrate_on,
             calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, progress=stages,
-            options_path=options,
+            options_path=options, propellant_mass=_parse_quantity(propellant_mass, "mass", "--propellant-mass"),
+            plots=not no_plots,
         )
     from .commands.display import print_analysis
 
@@ -222,6 +268,7 @@ def batch(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, despike: DespikeOpt = False,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Draw no figures (faster): each report without images.")] = False,
 ):
     """Analyse every firing under DIR in parallel; one report each, batch_summary.csv/.json, CI exit codes.
 
@@ -241,7 +288,7 @@ def batch(
             run = run_batch(
                 directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
                 calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, options_path=options,
-                on_start=shown.start, on_row=shown.row, timeout=limit,
+                on_start=shown.start, on_row=shown.row, timeout=limit, plots=not no_plots,
             )
     except KeyboardInterrupt:  # typer turns it into a silent Exit(130): say it here, once
         print("srbfdp: interrupted; the batch's workers were stopped", file=sys.stderr)
@@ -263,6 +310,8 @@ def track(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    sheet: SheetOpt = None,
+    rate: RateOpt = None,
 ):
     """Follow the effective throat area and the noise intensity window by window; find abrupt changes.
 
@@ -272,7 +321,7 @@ def track(
 
     from .commands.track import run_track
 
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
     run = run_track(firing, motor_path=motor, out=out, window=parse_time(window, "--window"), force=force, reader=reader)
     r = run.result
     ch = ", ".join(f"{t:.3f} s" for t in r.changes) or "none"
@@ -316,6 +365,32 @@ def calibrate(
 
 
 @app.command()
+def characterize(
+    firings: Annotated[list[Path], typer.Argument(help="Firing file(s) of one grain (several throats for the web method).")],
+    motor: MotorOpt = None,
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Design to write with the fitted law (.yaml); LAW.png beside it.")] = None,
+    force: ForceOpt = False,
+    method: Annotated[str, typer.Option(help="auto, web (w / t_b against mean p), mass-balance, single-firing.")] = "auto",
+    cstar: Annotated[str, typer.Option("--cstar", help="c* of the mass balance: web (web constraint) or design.")] = "web",
+    bins: Annotated[int, typer.Option(help="Pressure bins per firing for the mass-balance methods.")] = 8,
+    time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
+    time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
+    pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+):
+    """Fit the burn-rate law r = a p^n from firings (web over burn time, or the mass balance) and write it into a design.
+
+    Example: srbfdp characterize fire1.csv fire2.csv fire3.csv --motor grain.yaml --out law.yaml
+    """
+    from .commands.characterize import run_characterize
+    from .commands.display import print_characterization
+
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    run = run_characterize(firings, motor_path=motor, out=out, force=force, reader=reader, method=method,
+                           cstar=cstar, bins=bins)
+    print_characterization(run, _console())
+
+
+@app.command()
 def predict(
     firing: Annotated[Path, typer.Argument(help="Firing file (.csv or .parquet).")],
     motor: MotorOpt = None,
@@ -330,6 +405,8 @@ def predict(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    sheet: SheetOpt = None,
+    rate: RateOpt = None,
 ):
     """Predict hole area, pressure and thrust from the data up to --at; score it where the data go on.
 
@@ -337,15 +414,13 @@ def predict(
     """
     from .commands.predict import run_predict
 
-    if (horizon is None) == (to is None):
-        raise OptionError("give exactly one of --horizon DURATION or --to TIME", field="--to")
     at_list = None
     at_s = None
     if at is not None and "," in at:
         at_list = [parse_time(a.strip(), "--at") for a in at.split(",") if a.strip()]
     else:
         at_s = parse_time(at, "--at")
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
     run = run_predict(firing, motor_path=motor, at=at_s, horizon=parse_time(horizon, "--horizon"), to=parse_time(to, "--to"),
                       model=model, samples=samples, out=out, force=force, reader=reader,
                       replay=parse_time(replay, "--replay"), at_list=at_list)
@@ -414,6 +489,34 @@ def _install_sigterm() -> None:
         signal.signal(signal.SIGTERM, _on_sigterm)
 
 
+#: The flag of each quantity a domain error names, per command: the core and the commands layer
+#: speak of quantities (``field="cut-off time"``), the user typed flags (``--at``). The one place
+#: that maps one to the other; a field not listed here (a column, a design key, a flag the commands
+#: layer names itself) is shown as it is (docs/cli.md, 'Errors and exit codes').
+FLAGS: dict[str, dict[str, str]] = {
+    "simulate": {
+        "fault site": "--fault", "fault": "--fault", "onset": "--onset", "initial radius": "--initial-radius",
+        "heating delay": "--delay", "erosion rate": "--erosion-rate", "erosion exponent": "--erosion-exponent",
+        "sampling rate": "--rate", "duration": "--duration", "pressure noise": "--pressure-noise",
+        "thrust noise": "--thrust-noise", "process noise": "--process-noise", "solver": "--solver",
+    },
+    "analyze": {"analysis method": "--method", "calibration end": "--calibrate-until"},
+    "batch": {"analysis method": "--method", "calibration end": "--calibrate-until"},
+    "track": {"window": "--window"},
+    "predict": {
+        "cut-off time": "--at", "horizon": "--horizon", "forecast end": "--to", "growth model": "--model",
+        "samples": "--samples", "replay step": "--replay",
+    },
+}
+
+
+def error_line(exc: SrbfdpError, command: str | None) -> str:
+    """The one line a domain error prints: its field as the flag of ``command`` (:data:`FLAGS`)."""
+    flag = FLAGS.get(command or "", {}).get(exc.field or "")
+    shown = exc if flag is None else SrbfdpError(exc.message, source=exc.source, field=flag)
+    return " ".join(shown.one_line().splitlines())  # one line, whatever a file name or key holds
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: run the app and map errors to exit codes (the one place that does).
 
@@ -430,8 +533,8 @@ def main(argv: list[str] | None = None) -> int:
     except SrbfdpError as exc:
         if debug:
             raise
-        line = " ".join(exc.one_line().splitlines())  # one line, whatever a file name or key holds
-        print(f"srbfdp: error: {line}", file=sys.stderr)
+        command = next((a for a in args if not a.startswith("-")), None)  # root options take no value
+        print(f"srbfdp: error: {error_line(exc, command)}", file=sys.stderr)
         return exc.exit_code
     except typer.Exit as exc:
         return exc.exit_code

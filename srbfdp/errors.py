@@ -82,13 +82,15 @@ class _ShortRepr(reprlib.Repr):
 
 _SHORT = _ShortRepr()
 
+#: Characters of an offending value that an error message shows (one of the input limits,
+#: docs/bad_inputs.md 'Limits'; :mod:`srbfdp.io.limits` lists it with the others).
+MAX_REPR_CHARS = 80
+
 
 def short_repr(value, limit: int | None = None) -> str:
     """A bounded repr of ``value`` for an error message: at most ``limit`` characters (default
-    :data:`srbfdp.io.limits.MAX_REPR_CHARS`), whatever its size or nesting."""
+    :data:`MAX_REPR_CHARS`), whatever its size or nesting."""
     if limit is None:
-        from .io.limits import MAX_REPR_CHARS
-
         limit = MAX_REPR_CHARS
     try:
         text = _SHORT.repr(value)

@@ -32,7 +32,7 @@ class BurnRateTab:
 class BurnRateLaw:
     """Saint-Robert/Vieille burn-rate law, possibly piecewise in pressure (KNSB-style tabs).
 
-    ``r_b = a_ref,i (p/p_ref,i)^n_i`` on the pressure range of tab i (MODEL.md, symbols table).
+    ``r_b = a_ref,i (p/p_ref,i)^n_i`` on the pressure range of tab i (docs/model.md, symbols table).
     Below the first tab's range the first tab applies, above the last the last tab applies.
     """
 
@@ -75,7 +75,12 @@ class BurnRateLaw:
         return self.coefficients(p)[2] if not self.is_single else np.full(np.shape(p), self.tabs[0].n)
 
     def scaled(self, factor: float) -> "BurnRateLaw":
-        """The same law with every ``a_ref`` multiplied by ``factor`` (calibration)."""
+        """The same law with every ``a_ref`` [m/s] multiplied by ``factor`` [-] (calibration).
+
+        ``factor == 1.0`` returns this law itself (no copy), so callers need no special case.
+        """
+        if factor == 1.0:
+            return self
         return BurnRateLaw(tuple(replace(t, a_ref=t.a_ref * factor) for t in self.tabs))
 
 
@@ -86,7 +91,7 @@ class Propellant:
     cstar: float  # c* [m/s]
     gamma: float  # [-]
     flame_temperature: float | None = None  # T0 [K], needed for heat transfer only
-    aluminum_fraction: float = 0.0  # [% by mass], radiation absorption (MODEL.md, Q_R)
+    aluminum_fraction: float = 0.0  # [% by mass], radiation absorption (docs/model.md, Q_R)
     name: str = ""
 
     @property
@@ -96,13 +101,13 @@ class Propellant:
 
     @property
     def rgt0(self) -> float:
-        """R_g T0 = (c* Gamma)^2 [J/kg] (MODEL.md, symbols)."""
+        """R_g T0 = (c* Gamma)^2 [J/kg] (docs/model.md, symbols)."""
         return (self.cstar * self.Gamma) ** 2
 
 
 @dataclass(frozen=True)
 class Grain:
-    """The design curve S_b = f(R) and the free volume it frees (MODEL.md: V = V0 + int f dR)."""
+    """The design curve S_b = f(R) and the free volume it frees (docs/model.md: V = V0 + int f dR)."""
 
     web: np.ndarray  # R [m], strictly increasing, starts at 0
     area: np.ndarray  # S_b [m2]
@@ -270,7 +275,7 @@ class Motor:
         from .errors import OptionError
 
         known = ", ".join(s.name for s in self.fault_sites) or "none"
-        raise OptionError(f"no fault site named {name!r} in the design (known: {known})", field="--fault")
+        raise OptionError(f"no fault site named {name!r} in the design (known: {known})", field="fault site")
 
     def with_changes(self, **changes) -> "Motor":
         return replace(self, **changes)

@@ -27,6 +27,7 @@ class Firing:
     units: dict[str, str] = field(default_factory=dict)  # role -> unit as read
     flags: np.ndarray | None = None  # bool per sample, True where the reader repaired a value
     notes: tuple[str, ...] = ()
+    quality: Any = None  # srbfdp.io.quality.DataQuality: channel health found by the reader
 
     @property
     def n_samples(self) -> int:
@@ -39,7 +40,7 @@ class Firing:
 
 @dataclass(frozen=True)
 class Reconstruction:
-    """Algorithm C output on the analysed samples (MODEL.md, Algorithm C). All SI."""
+    """Algorithm C output on the analysed samples (docs/model.md, Algorithm C). All SI."""
 
     time: np.ndarray  # [s]
     pressure: np.ndarray  # [Pa], as used (after any smoothing for the dynamic variant)
@@ -81,6 +82,33 @@ class Breach:
 
 
 @dataclass(frozen=True)
+class BaselineInfo:
+    """The learned nominal correction k(R) an analysis read the hole against (its summary record)."""
+
+    sources: tuple[str, ...]
+    web_m: tuple[float, float]  # the web span the baseline covers [m]
+    correction_range: tuple[float, float]  # min and max of k(R) [-]
+    spread_max: float  # largest relative spread of k(R) [-]
+    smoother: str = "cubic smoothing spline, penalty by generalised cross-validation"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Calibration of the nominal baseline (:mod:`srbfdp.diagnose.calibration`); the report turns it
+    into the ``calibration`` block of ``summary.json``."""
+
+    burn_rate_scale: float = 1.0  # f_a on a_ref [-]
+    flow_scale: float = 1.0  # k = nominal s_et/s_t [-]
+    flow_scale_sigma: float | None = None  # relative one-sigma of k
+    thrust_scale: float | None = None  # k_F = nominal s_t(thrust)/s_t(law) [-]
+    source: str = "none"
+    window_s: tuple[float, float] | None = None  # [s]; None for sister firings (their whole burn)
+    notes: tuple[str, ...] = ()
+    per_firing: tuple[Calibration, ...] = ()  # each sister firing's own calibration (--calibrate-on)
+    baseline: BaselineInfo | None = None  # the learned k(R), when one was used
+
+
+@dataclass(frozen=True)
 class AnalysisResult:
     firing: Firing
     motor_name: str
@@ -94,6 +122,6 @@ class AnalysisResult:
     ignition_s: float
     burnout_s: float
     total_impulse_Ns: float | None
-    calibration: dict[str, Any] = field(default_factory=dict)
+    calibration: Calibration = field(default_factory=Calibration)
     notes: tuple[str, ...] = ()
-    inputs: dict[str, Any] = field(default_factory=dict)
+    inputs: dict[str, Any] = field(default_factory=dict)  # complete at construction; never updated after

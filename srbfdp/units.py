@@ -30,6 +30,25 @@ SI_UNITS = {
     "dimensionless": "",
 }
 
+# ---- fixed factors: the SI value of one unit --------------------------------------------------
+# For display (reports, the screen) and the few formulas written in US customary units. Input
+# strings go through pint (:func:`conversion`); these are the same exact definitions, named once.
+
+#: 1 in = 0.0254 m exactly (international yard and pound, 1959). [m]
+INCH = 0.0254
+#: 1 in^2 = 6.4516e-4 m^2. [m^2]
+IN2 = INCH**2
+#: 1 in^3 = 1.6387064e-5 m^3. [m^3]
+IN3 = INCH**3
+#: 1 lb (avoirdupois pound) = 0.45359237 kg exactly (1959). [kg]
+LB = 0.45359237
+#: 1 lbf = 1 lb x standard gravity 9.80665 m/s^2 = 4.4482216152605 N exactly. [N]
+LBF = 4.4482216152605
+#: 1 psi = 1 lbf / in^2 = 6894.757... Pa. [Pa]
+PSI = LBF / IN2
+#: 1 MPa = 1e6 Pa. [Pa]
+MPA = 1.0e6
+
 # Spellings pint does not know, or knows differently, mapped to pint expressions.
 _ALIASES = {
     "psia": "psi",
@@ -73,6 +92,34 @@ _NUMBER_UNIT = re.compile(
 )
 
 
+#: Units of header and design files with exact SI factors (by definition: 1 lbf = 0.45359237 kg x
+#: 9.80665 m/s^2, 1 in = 0.0254 m), converted without loading pint (whose registry takes most of a
+#: second to build): normalised spelling -> (dimension, scale to SI). Equal to pint's factors.
+_EXACT = {
+    "s": ("time", 1.0), "ms": ("time", 1e-3), "us": ("time", 1e-6),
+    "Pa": ("pressure", 1.0), "hPa": ("pressure", 1e2), "kPa": ("pressure", 1e3), "MPa": ("pressure", 1e6),
+    "GPa": ("pressure", 1e9), "bar": ("pressure", 1e5), "mbar": ("pressure", 1e2),
+    "psi": ("pressure", 0.45359237 * 9.80665 / 0.0254**2),
+    "N": ("force", 1.0), "kN": ("force", 1e3), "lbf": ("force", 0.45359237 * 9.80665), "kgf": ("force", 9.80665),
+}
+#: Logger channel units of no dimension the tool converts (volts, amperes, hertz): never a time,
+#: pressure or force, so a header such as ``aux01_V`` is ruled out without loading pint.
+_OTHER = {"V", "mV", "uV", "kV", "A", "mA", "Hz", "kHz", "ohm"}
+
+
+def _exact(unit: str, dimension: str) -> tuple[float, float] | None:
+    """(scale, 0) of a unit in :data:`_EXACT`; UnitError when it is known to be of another dimension;
+    None when pint must decide."""
+    key = _normalise(unit)
+    if key in _EXACT:
+        dim, scale = _EXACT[key]
+        if dim == dimension:
+            return scale, 0.0
+    elif key not in _OTHER or dimension == "dimensionless":
+        return None
+    raise UnitError(f"unit {unit!r} is not a {dimension} unit (expected something like {SI_UNITS[dimension] or '1'})")
+
+
 @lru_cache(maxsize=1)
 def _registry():
     import pint
@@ -113,6 +160,9 @@ def conversion(unit: str, dimension: str) -> tuple[float, float]:
     """
     if dimension not in SI_UNITS:
         raise ValueError(f"unknown dimension {dimension!r}")
+    fast = _exact(unit, dimension)
+    if fast is not None:
+        return fast
     ureg = _registry()
     target = SI_UNITS[dimension]
     try:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,8 @@ def breach_case(request, motor):
     site = motor.site(spec.pop("site"))
     fault = FaultSpec(site=site, **spec)
     sim = simulate(motor, rate=1000, fault=fault)
-    res = analyze_firing(measured(sim, seed=hash(request.param) % 1000), motor)
+    # zlib.crc32, not hash(): str hashes are salted per process, so a failure could not be replayed
+    res = analyze_firing(measured(sim, seed=zlib.crc32(request.param.encode()) % 1000), motor)
     return request.param, fault, sim, res
 
 
@@ -124,8 +126,8 @@ def test_design_off_by_two_percent_still_gives_the_hole(motor):
     err = rms_of_max(res.reconstruction.hole_area, sim.hole_area, burn_mask(sim))
     assert err <= 0.03, f"design off by 2 %: hole RMS {err:.2%}"
     cal = res.calibration
-    assert cal["burn_rate_scale"] == pytest.approx(1 / 1.02, rel=5e-3)
-    assert cal["flow_scale"] == pytest.approx(1.02 * 1.02 * (1 / 1.02), rel=5e-3)
+    assert cal.burn_rate_scale == pytest.approx(1 / 1.02, rel=5e-3)
+    assert cal.flow_scale == pytest.approx(1.02 * 1.02 * (1 / 1.02), rel=5e-3)
 
 
 def test_calibrate_on_a_nominal_sister(motor):
@@ -136,8 +138,8 @@ def test_calibrate_on_a_nominal_sister(motor):
     fault = FaultSpec(site=motor.site(spec.pop("site")), onset=1.0, **{k: v for k, v in spec.items() if k != "onset"})
     sim = simulate(motor, rate=1000, fault=fault)
     res = analyze_firing(measured(sim), off, nominal=[nominal])
-    assert res.calibration["source"].startswith("nominal firing")
-    assert res.calibration["flow_scale"] == pytest.approx(0.985, rel=3e-3)
+    assert res.calibration.source.startswith("nominal firing")
+    assert res.calibration.flow_scale == pytest.approx(0.985, rel=3e-3)
     assert rms_of_max(res.reconstruction.hole_area, sim.hole_area, burn_mask(sim)) <= 0.03
 
 
@@ -182,7 +184,7 @@ def test_real_firings_show_no_breach(firing, design, reader):
     res = analyze_firing(f, motor)
     assert not res.breach.detected, f"{firing}: false breach at {res.breach.onset_s}"
     assert res.fault_mode in ("nominal", "burn_area_anomaly", "nozzle_anomaly")
-    assert 0.5 < res.calibration["burn_rate_scale"] < 2.0
+    assert 0.5 < res.calibration.burn_rate_scale < 2.0
 
 
 def test_cli_analyze_writes_the_contract_report(tmp_path, motor):
@@ -271,7 +273,7 @@ def test_breach_inside_the_default_calibration_window(motor):
     sim = simulate(motor, rate=1000, fault=fault)
     res = analyze_firing(measured(sim, seed=4), motor)
     assert res.breach.detected and fault.onset <= res.breach.onset_s <= fault.onset + 0.6
-    assert res.calibration["window_s"][1] < res.breach.onset_s
-    assert res.calibration["flow_scale"] == pytest.approx(1.0, abs=2e-3)
+    assert res.calibration.window_s[1] < res.breach.onset_s
+    assert res.calibration.flow_scale == pytest.approx(1.0, abs=2e-3)
     assert rms_of_max(res.reconstruction.hole_area, sim.hole_area, burn_mask(sim)) <= 0.01
     assert any("calibrated again" in n for n in res.notes)

@@ -12,8 +12,7 @@ from srbfdp.diagnose import reconstruct as rc
 from srbfdp.diagnose.analysis import analyze_firing
 from srbfdp.diagnose.baseline import learn_baseline
 from srbfdp.diagnose.calibration import web_burn_rate_scale
-from srbfdp.io.design import load_design, parse_design
-from srbfdp.io.design_save import design_to_dict
+from srbfdp.io.design import load_design
 from srbfdp.model.ldpm import FaultSpec, simulate
 from srbfdp.commands.common import load_motor, read
 from srbfdp.results import Firing
@@ -73,7 +72,7 @@ def test_shape_error_hides_a_breach_without_the_baseline(design, true_motor, sis
     assert e_base <= 0.03, f"{label}: hole RMS with the learned baseline expected <= 3 % of max, got {e_base:.2%}"
     assert e_scalar > 3 * e_base, f"{label}: scalar {e_scalar:.2%} vs baseline {e_base:.2%}"
     assert with_base.breach.detected
-    assert "baseline" in with_base.calibration
+    assert with_base.calibration.baseline is not None
 
 
 def test_nominal_with_baseline_is_quiet(design, true_motor, sister):

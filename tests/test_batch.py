@@ -17,6 +17,7 @@ import pytest
 
 from srbfdp.commands.batch.discover import discover, report_names
 from srbfdp.commands.batch.firing import COLUMNS, analyze_one, input_hash
+from srbfdp.commands.common import ReaderOptions
 from srbfdp.commands.batch.run import check_fail_on, exit_code, run_batch
 from srbfdp.cli import main
 from srbfdp.errors import OptionError
@@ -120,8 +121,11 @@ def test_input_hash_follows_content_options_and_version(tmp_path):
     f, d = tmp_path / "f.csv", tmp_path / "f.yaml"
     f.write_bytes(b"time_s,pressure_Pa\n0,1\n")
     d.write_bytes(b"name: x\n")
-    opts = {"method": "dynamic", "calibrate_until": None, "reader": {}}
+    opts = {"method": "dynamic", "calibrate_until": None, "reader": ReaderOptions()}
     h = input_hash(f, d, opts)
+    assert input_hash(f, d, {**opts, "reader": {}}) == h, \
+        "expected the reader options hashed as their dict (the hash stored by earlier batches)"
+    assert input_hash(f, d, {**opts, "reader": ReaderOptions(despike=True)}) != h, "expected the reader to enter"
     moved = tmp_path / "elsewhere"
     moved.mkdir()
     shutil.copy(f, moved / "g.csv"), shutil.copy(d, moved / "motor.yaml")
@@ -202,7 +206,7 @@ def test_out_inside_the_input_folder_is_not_input(campaign, tmp_path):
 def test_analyze_one_row_is_plain_and_never_raises(tmp_path):
     (tmp_path / "f.csv").write_text("garbage")
     (tmp_path / "f.yaml").write_text("name: [unclosed\n")
-    row = analyze_one(str(tmp_path / "f.csv"), str(tmp_path / "f.yaml"), str(tmp_path / "r"), {"reader": {}})
+    row = analyze_one(str(tmp_path / "f.csv"), str(tmp_path / "f.yaml"), str(tmp_path / "r"), {"reader": ReaderOptions()})
     assert row["status"] == "error" and row["error"], f"expected an error row, got {row}"
     assert set(row) == set(COLUMNS), f"expected the columns, got {sorted(row)}"
     assert pickle.loads(pickle.dumps(row)) == row and json.loads(json.dumps(row)) == row, "expected a plain dict"

@@ -578,12 +578,12 @@ def test_validate_of_any_yaml_under_the_limits_ends_within_a_second(tmp_path_fac
         return
     path = tmp_path_factory.mktemp("yaml") / "m.yaml"
     path.write_bytes(data)
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the bound is on the work, not on a loaded machine
     try:
         load_design(path)
     except InputError:
         pass
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     assert elapsed < 1.0, f"validate took {elapsed:.2f} s on a {len(data)}-byte document"
 
 
@@ -604,8 +604,8 @@ def test_the_slowest_yaml_under_the_limits_still_ends_within_a_second(tmp_path, 
     assert len(text.encode()) <= limits.MAX_DESIGN_BYTES
     path = tmp_path / "m.yaml"
     path.write_text(text, encoding="utf-8")
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the bound is on the work, not on a loaded machine
     with pytest.raises(InputError):
         load_design(path)
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     assert elapsed < 1.0, f"{shape}: validate took {elapsed:.2f} s"

@@ -11,7 +11,6 @@ design parser's in test_io_design.py; here the subject is the whole command.
 
 from __future__ import annotations
 
-import copy
 import json
 from pathlib import Path
 

@@ -13,7 +13,7 @@ from scipy import linalg as sla
 from scipy.signal import lfilter
 
 from srbfdp.errors import ConvergenceError, InputError
-from srbfdp.inference.sampling import block_average_variance_factor, decimate_for_inference, uniform_step
+from srbfdp.numerics.sampling import block_average_variance_factor, decimate, uniform_step
 from srbfdp.inference.models import block_model, linear_model, ou_model, polynomial_model, scalar_model, time_polynomial_model
 from srbfdp.inference.bayes import increments, infer
 
@@ -144,7 +144,7 @@ def test_nonlinear_drift_needs_jacobian_term():
 
 
 def test_pressure_like_time_polynomial():
-    """MODEL.md Eq. 20 shape: dp/dt = -K p (s_t + sum a_m tau^m) + k2 p^n + sqrt(D) xi."""
+    """docs/model.md Eq. 20 shape: dp/dt = -K p (s_t + sum a_m tau^m) + k2 p^n + sqrt(D) xi."""
     Kg, s_t, k2, n_exp = 100.0, 1.0, 100.0, 0.35
     a_true = np.array([0.3, 0.2])
     t_scale, D, h = 3.0, 0.013, 1e-3
@@ -271,9 +271,9 @@ def test_block_average_variance_factor_random_walk():
     n, h, D = 10, 1e-3, 2.0
     w = np.cumsum(np.sqrt(D * h) * rng.standard_normal(2_000_000))
     t = h * np.arange(w.size)
-    tb, wb = decimate_for_inference(t, w, n)
+    tb, wb = decimate(t, w, n)
     np.testing.assert_allclose(wb[:3], w[:3 * n].reshape(3, n).mean(axis=1), rtol=1e-12)
-    assert uniform_step(tb) == pytest.approx(n * h, rel=1e-9)
+    assert uniform_step(tb, rtol=1e-3, require=True)[0] == pytest.approx(n * h, rel=1e-9)
     est = np.var(np.diff(wb)) / (n * h) / D
     assert est == pytest.approx(block_average_variance_factor(n), rel=0.02), (
         f"expected {block_average_variance_factor(n):.4f}, got {est:.4f}")
@@ -282,19 +282,19 @@ def test_block_average_variance_factor_random_walk():
 
 
 def test_sensor_noise_bias_falls_with_decimation():
-    """D_est ~ D (2n^2+1)/(3n^2) + 2 sigma^2/(n^2 h) (docstring of decimate_for_inference)."""
+    """D_est ~ D (2n^2+1)/(3n^2) + 2 sigma^2/(n^2 h) (docstring of decimate)."""
     theta, D, h, sigma = 1.0, 0.5, 1e-3, 0.01
     x = simulate_ou(theta, D, h, 1_000_000, seed=15)
     x = x + sigma * np.random.default_rng(16).standard_normal(x.size)
     t = h * np.arange(x.size)
     for n in (1, 4, 16):
-        tb, xb = decimate_for_inference(t, x, n)
+        tb, xb = decimate(t, x, n)
         post = infer(xb, tb, ou_model())
         expected = D * block_average_variance_factor(n) + 2 * sigma**2 / (n * n * h)
         assert post.D[0, 0] == pytest.approx(expected, rel=0.05), (
             f"n={n}: expected D_est {expected:.4g}, got {post.D[0, 0]:.4g}")
     # with the correction factor, n = 16 gives D back within a few per cent
-    tb, xb = decimate_for_inference(t, x, 16)
+    tb, xb = decimate(t, x, 16)
     post = infer(xb, tb, ou_model(), increment_variance_factor=block_average_variance_factor(16))
     assert post.D[0, 0] == pytest.approx(D + 2 * sigma**2 / (256 * h) / (2 / 3), rel=0.05)
 

@@ -10,7 +10,7 @@ import yaml
 
 from srbfdp.errors import DesignError
 from srbfdp.io.design_yaml import DesignLoader
-from srbfdp.io.describe import burn_time_estimate, describe_design, quasi_steady_pressure
+from srbfdp.io.describe import burn_time_estimate, describe_design, design_quasi_steady_pressure
 from srbfdp.io.design_save import design_to_dict, save_design
 from srbfdp.io.design import load_design, parse_design
 
@@ -305,7 +305,7 @@ def test_subscale_demo_pressure_and_burn_time():
     assert 4.5e6 <= p.min() and p.max() <= 7.5e6, f"expected 4.5-7.5 MPa, got {p.min() / 1e6:.2f}-{p.max() / 1e6:.2f} MPa"
     tb = mo.grain.web_thickness / np.mean(a * p**t.n)
     assert 8.0 <= tb <= 12.0, f"expected a burn time of 8-12 s, got {tb:.2f} s"
-    np.testing.assert_allclose(quasi_steady_pressure(mo, R), p, rtol=1e-12)
+    np.testing.assert_allclose(design_quasi_steady_pressure(mo, R), p, rtol=1e-12)
     assert burn_time_estimate(mo) == pytest.approx(tb, rel=0.02), f"expected about {tb:.2f} s, got {burn_time_estimate(mo):.2f}"
     sites = {s.name: s for s in mo.fault_sites}
     assert sites["port_closure"].geometry == "disk_edge" and sites["port_closure"].disk_radius == 0.010

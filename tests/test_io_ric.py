@@ -9,7 +9,7 @@ import yaml
 
 from srbfdp.errors import DesignError
 from srbfdp.io.design import load_design
-from srbfdp.io.describe import quasi_steady_pressure
+from srbfdp.io.describe import design_quasi_steady_pressure
 from srbfdp.io.ric import RicLoader, load_ric
 from srbfdp.physics.grain_analytic import rod_tube_burn_area
 from srbfdp.physics.grain_ports import star_curve
@@ -192,7 +192,7 @@ def test_o3100_bates_curve_and_pressure():
     cstar = openmotor_cstar(tab["k"], tab["t"], tab["m"])
     At = np.pi * (raw["nozzle"]["throat"] / 2) ** 2
     p0 = (tab["a"] * raw["propellant"]["density"] * cstar * want[0] / At) ** (1 / (1 - tab["n"]))
-    got = float(quasi_steady_pressure(mo, 0.0))
+    got = float(design_quasi_steady_pressure(mo, 0.0))
     assert got == pytest.approx(p0, rel=1e-9), f"expected p(R=0) {p0:.6g} Pa, got {got:.6g}"
 
 

@@ -155,7 +155,7 @@ def test_process_noise_is_seeded_and_unbiased(motor):
 
 
 def test_ablating_throat_follows_integral_form(motor):
-    """dr/dt = v (p/p_ref)^(1-beta) (r/r0)^-beta integrates to the closed form of MODEL.md."""
+    """dr/dt = v (p/p_ref)^(1-beta) (r/r0)^-beta integrates to the closed form of docs/model.md."""
     from srbfdp.physics.ablation import radius_from_pressure
 
     m = motor.with_changes(nozzle=dataclasses.replace(motor.nozzle, ablation=Ablation(v_ref=1e-4, beta=0.2)))

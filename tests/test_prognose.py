@@ -23,12 +23,13 @@ from srbfdp.prognose.fit_data import batch_log_likelihood, decimation_factor, pr
 from srbfdp.prognose.physical_fit import fit_physical, grid_posterior, hole_area_on_data, log_posterior, physical_prior
 from srbfdp.prognose.forecast import forecast
 from srbfdp.prognose.predict import start_state
+from srbfdp.results import Calibration
 from srbfdp.prognose.predict import predict_firing
 from srbfdp.results import Firing
 
 REPO = Path(__file__).resolve().parents[1]
 DESIGN = REPO / "configs" / "subscale-demo.yaml"
-NOISE = 0.002  # pressure noise, fraction of the peak (CONTRACT simulate --pressure-noise)
+NOISE = 0.002  # pressure noise, fraction of the peak (docs/cli.md, 'simulate': --pressure-noise)
 HORIZON = 8.0
 
 # (site, onset [s], growth options): constant speed where erosion_rate is given, else the
@@ -143,8 +144,8 @@ def fitted(motor, simulations):
     sel = firing.time <= at
     cut = Firing(time=firing.time[sel], pressure=firing.pressure[sel])
     an = analyze_firing(cut, motor, AnalyzeOptions(web_calibration=False))
-    terms = pressure_terms(cut.time, cut.pressure, motor, ignition=an.ignition_s, flow_scale=an.calibration["flow_scale"])
-    w0 = max(an.calibration["window_s"][1], an.breach.onset_s - 2.0)
+    terms = pressure_terms(cut.time, cut.pressure, motor, ignition=an.ignition_s, flow_scale=an.calibration.flow_scale)
+    w0 = max(an.calibration.window_s[1], an.breach.onset_s - 2.0)
     data = prepare(cut.time, cut.pressure, terms, w0, at, decimation_factor(motor, 1e-3))
     mod = [m for m in growth.physical_models_for(motor) if m.site.name == site and m.law == "erosion"][0]
     prior = physical_prior(motor, mod, (w0, at), 5.9e6)
@@ -205,7 +206,7 @@ def test_forward_pass_with_true_parameters_reproduces_simulator(motor, simulatio
     at = 5.0
     sel = sim.time <= at
     cut = Firing(time=sim.time[sel], pressure=sim.pressure[sel])
-    start = start_state(cut, motor, 0.0, {}, 1)
+    start = start_state(cut, motor, 0.0, Calibration(), 1)
     th = np.tile([onset, np.log(kw["delay"]), np.log(1e-3), np.log(kw["erosion_rate"]), 0.0], (8, 1))
     fc = forecast(motor, start, HORIZON, "physical", mod, th, data_t=cut.time, data_p=cut.pressure)
     i = np.searchsorted(sim.time, HORIZON)
@@ -221,7 +222,7 @@ def test_forecast_caps_at_site_limit_and_stops_at_burnout(motor):
     sim = simulate(motor, rate=500.0)
     sel = sim.time <= 4.0
     cut = Firing(time=sim.time[sel], pressure=sim.pressure[sel])
-    start = start_state(cut, motor, 0.0, {}, 1)
+    start = start_state(cut, motor, 0.0, Calibration(), 1)
     th = np.tile([3.0, np.log(0.1), np.log(1e-3), np.log(2e-2), 0.0], (50, 1))  # very fast growth
     fc = forecast(motor, start, 20.0, "physical", mod, th, data_t=cut.time, data_p=cut.pressure)
     assert np.max(fc.hole_area) <= site.max_area * (1 + 1e-12), \

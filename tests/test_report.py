@@ -19,7 +19,7 @@ from srbfdp.report.summary import json_safe
 from srbfdp.report.tables import hole_area_table, thrust_table
 from srbfdp.report.writer import write_analysis_report, write_report
 from srbfdp.report.summary import analysis_summary
-from srbfdp.results import AnalysisResult, Breach, Firing, Reconstruction, ThrustDecomposition
+from srbfdp.results import AnalysisResult, Breach, Calibration, Firing, Reconstruction, ThrustDecomposition
 
 HOLE_COLS = [
     "time_s",
@@ -94,7 +94,8 @@ def make_result(with_thrust: bool = True, breach: bool = True, n: int = 400) -> 
         ignition_s=0.2,
         burnout_s=3.8,
         total_impulse_Ns=np.float64(32000.0),
-        calibration={"a_ref": {"before": 7.0e-3, "after": 7.1e-3}, "nan_value": float("nan")},
+        calibration=Calibration(burn_rate_scale=0.99, flow_scale=1.01, flow_scale_sigma=float("nan"), source="self",
+                                window_s=(0.3, 0.8)),
         notes=("a note & more", "<script>alert(1)</script>"),
         inputs={"firing": "firings/demo_<1>.csv", "options": {"method": "quasi-steady", "force": False}},
     )
@@ -135,7 +136,7 @@ def test_summary_schema_and_json_safe():
     text = json.dumps(s, allow_nan=False)  # raises on NaN/inf or numpy types
     back = json.loads(text)
     assert back["breach"]["detector"]["statistic_max"] is None, "inf must become null"
-    assert back["calibration"]["nan_value"] is None, "NaN must become null"
+    assert back["calibration"]["flow_scale_sigma"] is None, "NaN must become null"
     assert type(back["breach"]["site_confidence"]) is float
     assert back["notes"] == ["a note & more", "<script>alert(1)</script>"], f"notes deduplicated in order, got {back['notes']}"
 

@@ -3,16 +3,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from ..errors import FiringFileError
-from ..motor import Motor
-from ..results import AnalysisResult
+from ..errors import FiringFileError, OptionError
+
+if TYPE_CHECKING:  # annotations only: a bad input exits before numpy and pydantic load
+    from ..motor import Motor
+    from ..results import AnalysisResult
 from .common import ReaderOptions, beside_design, check_target, default_report_dir, load_motor, read
 
 
-@dataclass
+@dataclass(frozen=True)
 class AnalyzeRun:
     result: AnalysisResult
     motor: Motor
@@ -33,18 +37,24 @@ def analyze(
     write: bool = True,
     progress=None,
     options_path: str | Path | None = None,
+    inputs: Mapping[str, Any] | None = None,
+    propellant_mass: float | None = None,
+    plots: bool = True,
 ) -> AnalyzeRun:
     """Read a firing and its design, analyse it and write its report folder.
 
     ``progress`` is an optional callable ``progress(stage: str)`` the CLI uses for its display;
     ``options_path`` a YAML of analysis options (``configs/analysis-defaults.yaml`` holds the
-    defaults); ``method`` and ``calibrate_until`` given here win over it.
+    defaults); ``method`` and ``calibrate_until`` given here win over it. ``inputs`` are more
+    entries for the result's (and so ``summary.json``'s) ``inputs`` record, after the paths and
+    the reader options (``srbfdp batch`` adds its input hash).
     """
     import time as _time
 
-    from ..diagnose.analysis import AnalyzeOptions, analyze_firing
-
     tick = progress or (lambda stage: None)
+    if calibrate_on and calibrate_until is not None:
+        raise OptionError("calibrate either on nominal firings or up to a time of this one, not both",
+                          field="calibration end")
     if not (Path(firing_path).exists() or Path(firing_path).is_symlink()):
         raise FiringFileError("firing file not found; check the path", source=str(firing_path))
     if Path(firing_path).is_dir():
@@ -59,12 +69,15 @@ def analyze(
                      inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path, options_path, *(calibrate_on or [])])
     tick("reading the design")
     motor = load_motor(mpath)
+    ballistic_inputs = _ballistic_inputs(motor, propellant_mass)
     tick("reading the firing")
     firing = read(firing_path, reader, motor.ambient_pressure)
     nominal = [read(p, reader, motor.ambient_pressure) for p in (calibrate_on or [])]
     timings["read_s"] = _time.perf_counter() - t0
     tick("reconstructing the hole area")
     t1 = _time.perf_counter()
+    from ..diagnose.analysis import AnalyzeOptions, analyze_firing  # after the input checks: a bad input exits fast
+
     settings = {}
     if options_path is not None:
         from ..io.options import load_analysis_options
@@ -77,8 +90,11 @@ def analyze(
         settings["calibrate_until"] = calibrate_until
     options = AnalyzeOptions(**settings)
     result = analyze_firing(firing, motor, options, nominal=nominal or None)
-    result.inputs.update({
-        "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),
+    result = _no_impulse_from_dead_thrust(result)
+    result = replace(result, inputs={
+        **result.inputs, "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),
+        **ballistic_inputs,
+        **(inputs or {}),
     })
     timings["analyze_s"] = _time.perf_counter() - t1
     report = None
@@ -87,6 +103,38 @@ def analyze(
         t2 = _time.perf_counter()
         from ..report.writer import write_analysis_report
 
-        report = write_analysis_report(result, out_dir, force=force)
+        report = write_analysis_report(result, out_dir, force=force, plots=plots)
         timings["write_s"] = _time.perf_counter() - t2
     return AnalyzeRun(result=result, motor=motor, report=report, timings=timings)
+
+
+def _ballistic_inputs(motor: Motor, propellant_mass: float | None) -> dict[str, Any]:
+    """What the summary's ``ballistics`` block needs of the design: propellant mass [kg] (from
+    ``--propellant-mass`` or the grain's burned volume times density), throat area [m^2] and
+    ambient pressure [Pa]."""
+    from ..diagnose.ballistics import propellant_mass as design_mass
+    from ..errors import OptionError
+
+    if propellant_mass is not None and not (float(propellant_mass) > 0 and float(propellant_mass) < 1e7):
+        raise OptionError(f"must be a positive mass in kg, got {propellant_mass!r}",
+                          field="--propellant-mass")
+    return {
+        "propellant_mass_kg": float(propellant_mass) if propellant_mass else design_mass(motor),
+        "propellant_mass_from": "--propellant-mass" if propellant_mass else "design",
+        "throat_area_m2": motor.nozzle.throat_area,
+        "ambient_pressure_Pa": motor.ambient_pressure,
+    }
+
+
+def _no_impulse_from_dead_thrust(result: AnalysisResult) -> AnalysisResult:
+    """A dead load cell (:mod:`srbfdp.io.quality`) measured nothing: no impulse is claimed, not
+    even the thrust model's, which would read as the firing's impulse."""
+    from dataclasses import replace
+
+    q = getattr(result.firing, "quality", None)
+    fq = q.channel("thrust") if q is not None else None
+    if fq is None or fq.status != "dead":
+        return result
+    notes = tuple(n for n in result.notes if not n.startswith("total impulse from the thrust model"))
+    return replace(result, total_impulse_Ns=None, notes=notes + (
+        f"no total impulse: the thrust channel {fq.column!r} is dead (not measured)",))

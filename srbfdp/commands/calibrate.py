@@ -14,7 +14,7 @@ from .common import ReaderOptions, load_motor, read
 __all__ = ["CalibrateRun", "run_calibrate", "calibration_text"]
 
 
-@dataclass
+@dataclass(frozen=True)
 class CalibrateRun:
     posterior: object  # srbfdp.inference.calibrate.CalibrationPosterior
     out: Path | None

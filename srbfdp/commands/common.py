@@ -7,19 +7,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 
 from ..errors import DesignError
-from ..motor import Motor
-from ..results import Firing
+if TYPE_CHECKING:  # annotations only: a bad input exits before numpy and pydantic load
+    from ..motor import Motor
+    from ..results import Firing
 
 DESIGN_SUFFIXES = (".yaml", ".yml", ".ric")
 
 
 @dataclass(frozen=True)
 class ReaderOptions:
-    """How to read a firing file (CONTRACT.md overrides)."""
+    """How to read a firing file (docs/cli.md, 'Reader options')."""
 
     time_col: str | None = None
     pressure_col: str | None = None
@@ -30,6 +31,8 @@ class ReaderOptions:
     pressure_gauge: bool = False
     thrust_path: str | None = None
     despike: bool = False
+    sheet: str | int | None = None  # the sheet of a workbook, by name or 0-based index
+    rate: float | None = None  # [Hz] sampling rate of a file with no time column (t = i / rate)
 
     def as_dict(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if v not in (None, False)}
@@ -47,7 +50,7 @@ def firing_stem(firing_path: str | Path) -> str:
 
 def beside_design(firing_path: str | Path) -> Path:
     """The design that sits beside a firing: ``<firing>.yaml`` (or .yml, .ric), else ``motor.yaml``
-    (or motor.yml, motor.ric) in the same folder (CONTRACT.md)."""
+    (or motor.yml, motor.ric) in the same folder (docs/cli.md, 'Motor design')."""
     fp = Path(firing_path)
     stem = firing_stem(fp)
     candidates = [fp.with_name(stem + s) for s in DESIGN_SUFFIXES] + [fp.parent / f"motor{s}" for s in DESIGN_SUFFIXES]
@@ -74,7 +77,7 @@ def read(path: str | Path, reader: ReaderOptions | None = None, ambient_pressure
     return read_firing(
         path, time_col=r.time_col, pressure_col=r.pressure_col, thrust_col=r.thrust_col, time_unit=r.time_unit,
         pressure_unit=r.pressure_unit, thrust_unit=r.thrust_unit, pressure_gauge=r.pressure_gauge,
-        ambient_pressure=ambient_pressure, thrust_path=r.thrust_path, despike=r.despike,
+        ambient_pressure=ambient_pressure, thrust_path=r.thrust_path, despike=r.despike, sheet=r.sheet, rate=r.rate,
     )
 
 
@@ -83,7 +86,7 @@ REPORT_SUFFIX = {"analyze": "", "predict": "-predict", "track": "-track"}
 
 def default_report_dir(firing_path: str | Path, command: str = "analyze") -> Path:
     """Each command's own report folder under the working folder: ``reports/<stem>/`` for analyze,
-    ``reports/<stem>-predict/`` and ``reports/<stem>-track/`` for predict and track (CONTRACT.md),
+    ``reports/<stem>-predict/`` and ``reports/<stem>-track/`` for predict and track (docs/cli.md, 'Report folder'),
     so no command's ``--force`` meets another's report."""
     return Path("reports") / f"{firing_stem(firing_path)}{REPORT_SUFFIX[command]}"
 

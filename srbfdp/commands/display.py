@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from ..units import IN2, LBF, MPA
 def print_prediction(run, console) -> None:
     """The screen summary of ``predict`` (rich table), notes first-class; ``run`` a
     :class:`~srbfdp.commands.predict.PredictRun`."""
@@ -26,7 +28,7 @@ def print_prediction(run, console) -> None:
             scored = ev.get("reason", "-")
         t.add_row(f"{p.at_s:.3f} s", f"{p.to_s:.3f} s", p.chosen.label if p.chosen is not None else "nominal",
                   f"{q['p05'] * 1e6:.1f} / {q['p50'] * 1e6:.1f} / {q['p95'] * 1e6:.1f}",
-                  f"{np.median(p.forecast.pressure_at_to) / 1e6:.3f}", scored)
+                  f"{np.median(p.forecast.pressure_at_to) / MPA:.3f}", scored)
     console.print(t)
     for p in series.predictions:
         for n in p.notes:
@@ -53,18 +55,53 @@ def print_analysis(run, c) -> None:
     t.add_row("burn", f"ignition {r.ignition_s:.3f} s, web burnout {r.burnout_s:.3f} s")
     if b.detected:
         t.add_row("verdict", f"CASE BREACH at {b.onset_s:.3f} s" + (f" ({b.site})" if b.site else ""))
-        t.add_row("max hole area", f"{b.max_hole_area_m2 * 1e6:.1f} mm^2 ({b.max_hole_area_m2 / 6.4516e-4:.4f} in^2) at {b.time_of_max_s:.2f} s")
+        t.add_row("max hole area", f"{b.max_hole_area_m2 * 1e6:.1f} mm^2 ({b.max_hole_area_m2 / IN2:.4f} in^2) at {b.time_of_max_s:.2f} s")
     else:
         t.add_row("verdict", "no breach detected")
     t.add_row("fault mode", f"{r.fault_mode}: {r.fault_mode_reason}")
     if r.total_impulse_Ns is not None:
-        t.add_row("total impulse", f"{r.total_impulse_Ns:.0f} N s ({r.total_impulse_Ns / 4.4482216:.0f} lbf s)")
+        t.add_row("total impulse", f"{r.total_impulse_Ns:.0f} N s ({r.total_impulse_Ns / LBF:.0f} lbf s)")
     cal = r.calibration
-    t.add_row("calibration", f"{cal.get('source')}: burn-rate x{cal.get('burn_rate_scale', 1):.4f}, flow x{cal.get('flow_scale', 1):.4f}")
-    if "baseline" in cal:
-        b = cal["baseline"]
-        t.add_row("baseline", f"k(R) {b['correction_range'][0]:.4f}-{b['correction_range'][1]:.4f} over web "
-                              f"{b['web_m'][0] * 1e3:.1f}-{b['web_m'][1] * 1e3:.1f} mm, spread up to {b['spread_max']:.2%}")
+    t.add_row("calibration", f"{cal.source}: burn-rate x{cal.burn_rate_scale:.4f}, flow x{cal.flow_scale:.4f}")
+    if cal.baseline is not None:
+        b = cal.baseline
+        t.add_row("baseline", f"k(R) {b.correction_range[0]:.4f}-{b.correction_range[1]:.4f} over web "
+                              f"{b.web_m[0] * 1e3:.1f}-{b.web_m[1] * 1e3:.1f} mm, spread up to {b.spread_max:.2%}")
     if run.report is not None:
         t.add_row("report", str(run.report))
     c.print(t)
+
+
+def print_characterization(run, console) -> None:
+    """The screen summary of ``characterize`` (rich table): a, n with spreads, the points, the piecewise test;
+    ``run`` a :class:`~srbfdp.commands.characterize.CharacterizeRun`."""
+    from rich.table import Table
+
+    fit = run.fit
+    L = fit.law
+    t = Table(title=f"srbfdp characterize: {fit.method}" + (f", c* {fit.cstar_source}" if fit.cstar_source != "-" else ""),
+              show_header=False)
+    t.add_row("a", f"{L.a_mpa:.4g} +- {L.a_mpa_std:.2g} mm/s at MPa^n  (a_ref {L.a_ref * 1e3:.4g} +- "
+                   f"{L.a_ref_std * 1e3:.2g} mm/s at {L.p_ref / 1e6:.3f} MPa)")
+    t.add_row("n", f"{L.n:.4f} +- {L.n_std:.4f}")
+    t.add_row("correlation", f"ln a, n: {L.corr_a_mpa_n:+.3f}  (ln a_ref, n: {L.corr:+.3f})")
+    t.add_row("pressure range", f"{fit.pressure_range[0] / 1e6:.3f}-{fit.pressure_range[1] / 1e6:.3f} MPa (absolute), "
+                                f"{L.n_points} points, {L.dof} degrees of freedom")
+    t.add_row("piecewise", fit.piecewise_reason)
+    for s in fit.segments:
+        t.add_row("  segment", f"{s.p_min / 1e6:.3f}-{s.p_max / 1e6:.3f} MPa: a {s.a_mpa:.4g} mm/s at MPa^n, "
+                               f"n {s.n:.4f} +- {s.n_std:.4f}")
+    if run.out is not None:
+        t.add_row("design", str(run.out))
+    if run.plot is not None:
+        t.add_row("plot", str(run.plot))
+    console.print(t)
+    p = Table(show_header=True, title="points")
+    for col in ("firing", "p [MPa]", "r [mm/s]", "weight", "t_b [s]", "c* [m/s]"):
+        p.add_column(col)
+    for q in fit.points:
+        p.add_row(q.source, f"{q.pressure / 1e6:.4f}", f"{q.rate * 1e3:.4f}", f"{q.weight:g}",
+                  "-" if q.burn_time_s is None else f"{q.burn_time_s:.3f}", "-" if q.cstar is None else f"{q.cstar:.1f}")
+    console.print(p)
+    for n in fit.notes:
+        console.print(f"note: {n}")

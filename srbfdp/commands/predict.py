@@ -1,5 +1,5 @@
 """``srbfdp predict``: read a firing and its design, predict from the data up to each cut-off,
-score the prediction where the data go on, and write the report (CONTRACT.md 'predict').
+score the prediction where the data go on, and write the report (docs/cli.md, 'predict').
 
 The prediction itself is :func:`srbfdp.prognose.predict.predict_series` (pure); this module
 checks the options against the limits, reads and writes.
@@ -15,7 +15,7 @@ from pathlib import Path
 from ..errors import OptionError
 from ..io.limits import MAX_CUTOFFS, MAX_HORIZON_S, MAX_SAMPLES, check_count, check_forecast_budget
 from ..prognose.forecast import forecast
-from ..prognose.predict import MODELS, PredictionSeries, predict_series, replay_cutoffs
+from ..prognose.predict import PredictionSeries, check_request, predict_series, replay_cutoffs
 from ..report.prognosis import write_prediction_report
 from .common import beside_design, check_target, default_report_dir, load_motor, read
 
@@ -38,21 +38,22 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
     every ``replay`` seconds), score where the data continue, write the report folder."""
     tt = _time.perf_counter()
     out_dir = Path(out) if out is not None else default_report_dir(firing_path, "predict")
-    if model not in MODELS:
-        raise OptionError(f"unknown model {model!r}; use one of {', '.join(MODELS)}", field="--model")
+    check_request(model=model, horizon=horizon, to=to)  # the prediction's own rules, before any reading
+    if replay is not None and (at is not None or at_list):
+        raise OptionError("give either a replay step or cut-off times, not both", field="replay step")
     # bounded work: the limits of srbfdp.io.limits, checked before anything is read or allocated
-    samples = check_count(samples, field="--samples", lo=10, hi=MAX_SAMPLES, error=OptionError)
-    for flag, value in (("--horizon", horizon), ("--to", to), ("--replay", replay)):
+    samples = check_count(samples, field="samples", lo=10, hi=MAX_SAMPLES, error=OptionError)
+    for what, value in (("horizon", horizon), ("forecast end", to), ("replay step", replay)):
         if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)):
-            raise OptionError(f"must be a finite time, got {value!r}", field=flag)
-    for flag, value in (("--horizon", horizon), ("--replay", replay)):
+            raise OptionError(f"must be a finite time, got {value!r}", field=what)
+    for what, value in (("horizon", horizon), ("replay step", replay)):
         if value is not None and not value > 0:
-            raise OptionError(f"must be positive, got {value!r}", field=flag)
+            raise OptionError(f"must be positive, got {value!r}", field=what)
     step = forecast.__kwdefaults__["dt"]  # the forecast's time step [s]
     if horizon is not None:
         if horizon > MAX_HORIZON_S:
-            raise OptionError(f"{horizon:g} s is longer than the limit of {MAX_HORIZON_S:g} s", field="--horizon")
-        check_forecast_budget(samples, horizon, step, field="--samples", error=OptionError)
+            raise OptionError(f"{horizon:g} s is longer than the limit of {MAX_HORIZON_S:g} s", field="horizon")
+        check_forecast_budget(samples, horizon, step, field="samples", error=OptionError)
     mpath = Path(motor_path) if motor_path else beside_design(firing_path)
     if write:
         check_target(out_dir, force, "predict", inputs=[firing_path, mpath, getattr(reader, "thrust_path", None)])
@@ -63,14 +64,14 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
                  else float(firing.time[-1]) if at is None else float(at))
         if to - first > MAX_HORIZON_S:
             raise OptionError(f"{to:g} s is {to - first:g} s past the cut-off ({first:g} s), longer than the limit "
-                              f"of {MAX_HORIZON_S:g} s", field="--to")
+                              f"of {MAX_HORIZON_S:g} s", field="forecast end")
         if to > first:
-            check_forecast_budget(samples, to - first, step, field="--samples", error=OptionError)
+            check_forecast_budget(samples, to - first, step, field="samples", error=OptionError)
     if replay is not None:
         span = (float(firing.time[-1]) if to is None else min(float(to), float(firing.time[-1]))) - float(firing.time[0])
         if span / replay > MAX_CUTOFFS:
             raise OptionError(f"steps of {replay:g} s over {span:g} s of data give more than {MAX_CUTOFFS} cut-offs; "
-                              "choose a longer step", field="--replay")
+                              "choose a longer step", field="replay step")
     timings = {"read_s": _time.perf_counter() - tt}
     full = None
     need_full = replay is not None or (at is not None and at < firing.time[-1] - 1e-9) or bool(at_list)
@@ -80,8 +81,6 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
         full = analyze_firing(firing, motor)
     cuts: list[float | None]
     if replay is not None:
-        if at is not None or at_list:
-            raise OptionError("use --replay or --at, not both", field="--replay")
         cuts = replay_cutoffs(firing, full, float(replay), to)
     elif at_list:
         cuts = sorted(float(a) for a in at_list)

@@ -34,6 +34,11 @@ def simulate_to_file(
     from ..io.firing import write_firing
     from ..model.ldpm import FaultSpec, simulate
 
+    if fault is not None:  # a breach is a site and an onset; its other settings have defaults
+        if fault.get("site") is None:
+            raise OptionError("the fault options need a fault site", field="fault site")
+        if fault.get("onset") is None:
+            raise OptionError("a fault needs an onset time", field="onset")
     out = Path(out)
     if out.suffix.lower() not in (".csv", ".parquet"):
         raise OptionError("the firing must end in .csv or .parquet", field="--out")
@@ -43,19 +48,19 @@ def simulate_to_file(
     for p in (out, truth_path):
         check_output_path(p, inputs=[motor_path], folder=False)
         check_file_target(p, force=force)
-    for name, v in (("--pressure-noise", pressure_noise), ("--thrust-noise", thrust_noise), ("--process-noise", process_noise)):
+    for name, v in (("pressure noise", pressure_noise), ("thrust noise", thrust_noise), ("process noise", process_noise)):
         if not (0.0 <= v < 0.5):
             raise OptionError(f"must be a fraction between 0 and 0.5, got {v}", field=name)
     if not (np.isfinite(rate) and 0.0 < rate <= 2.0e6):
-        raise OptionError(f"must be a positive sampling rate up to 2 MHz, got {rate}", field="--rate")
+        raise OptionError(f"must be a positive sampling rate up to 2 MHz, got {rate}", field="sampling rate")
     if duration is not None and not (np.isfinite(duration) and 0.0 < duration <= 3600.0):
-        raise OptionError(f"must be between 0 and 3600 s, got {duration}", field="--duration")
+        raise OptionError(f"must be between 0 and 3600 s, got {duration}", field="duration")
     if duration is not None and duration * rate > 5.0e7:
         raise OptionError(f"{duration:g} s at {rate:g} Hz is {duration * rate:.3g} samples; keep it under 5e7",
-                          field="--rate")
+                          field="sampling rate")
     if fault is not None:
-        checks = (("--onset", fault.get("onset"), 0.0, False), ("--initial-radius", fault.get("initial_radius"), 0.0, True),
-                  ("--delay", fault.get("delay"), 0.0, False), ("--erosion-rate", fault.get("erosion_rate"), 0.0, False))
+        checks = (("onset", fault.get("onset"), 0.0, False), ("initial radius", fault.get("initial_radius"), 0.0, True),
+                  ("heating delay", fault.get("delay"), 0.0, False), ("erosion rate", fault.get("erosion_rate"), 0.0, False))
         for name, v, lo, strict in checks:
             if v is None:
                 continue
@@ -63,7 +68,7 @@ def simulate_to_file(
                 raise OptionError(f"must be {'positive' if strict else 'zero or positive'}, got {v}", field=name)
         m_exp = fault.get("erosion_exponent", 0.0)
         if not (np.isfinite(m_exp) and -5.0 <= m_exp <= 5.0):
-            raise OptionError(f"must be a number between -5 and 5, got {m_exp}", field="--erosion-exponent")
+            raise OptionError(f"must be a number between -5 and 5, got {m_exp}", field="erosion exponent")
     motor = load_motor(motor_path)
     spec = None
     if fault is not None:
@@ -79,10 +84,10 @@ def simulate_to_file(
         from ..model.selfconsistent import simulate_self_consistent
 
         if process_noise:
-            raise OptionError("process noise needs the ode solver", field="--process-noise")
+            raise OptionError("process noise needs the ode solver", field="process noise")
         sim = simulate_self_consistent(motor, duration=duration, rate=rate, fault=spec)
     else:
-        raise OptionError(f"unknown solver {solver!r}; use ode or self-consistent", field="--solver")
+        raise OptionError(f"unknown solver {solver!r}; use ode or self-consistent", field="solver")
     rng = np.random.default_rng(None if seed is None else seed + 1)
     p_meas = sim.pressure + pressure_noise * float(np.max(sim.pressure)) * rng.standard_normal(sim.time.size)
     f_meas = sim.thrust + thrust_noise * float(np.max(np.abs(sim.thrust))) * rng.standard_normal(sim.time.size)

@@ -6,12 +6,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import OptionError
 from ..report.track import track_summary, track_table
 from .common import ReaderOptions, beside_design, check_target, default_report_dir, load_motor, read
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrackRun:
     result: object  # srbfdp.inference.track.TrackResult
     summary: dict
@@ -27,18 +26,15 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
     firing_path : path
         The firing (.csv or .parquet).
     motor_path : path, optional
-        The design; default the one beside the firing (CONTRACT.md).
+        The design; default the one beside the firing (docs/cli.md, 'Motor design').
     out : path, optional
         Report folder; default ``reports/<stem>-track/``.
     window : float
         Window length. [s]
     """
-    from ..inference.track import track
+    from ..inference.track import check_window, track
 
-    import math
-
-    if isinstance(window, bool) or not isinstance(window, (int, float)) or not math.isfinite(window) or not window > 0:
-        raise OptionError(f"must be a finite positive time, got {window!r}", field="--window")
+    check_window(window)  # before any reading
     out_dir = Path(out) if out is not None else default_report_dir(firing_path, "track")
     mpath = Path(motor_path) if motor_path else beside_design(firing_path)
     if write:
@@ -46,8 +42,8 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
     motor = load_motor(mpath)
     firing = read(firing_path, reader, motor.ambient_pressure)
     result = track(firing.time, firing.pressure, motor, window=window)
-    summary = track_summary(result, str(firing_path), motor)
-    summary["inputs"] = {"firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict()}
+    summary = track_summary(result, str(firing_path), motor, inputs={
+        "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict()})
     report = None
     if write:
         from ..report.html import render_html

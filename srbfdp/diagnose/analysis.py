@@ -10,13 +10,27 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import FiringFileError, OptionError
+from ..model.trace import trace_state
 from ..motor import FaultSite, Motor
-from ..results import AnalysisResult, Breach, Firing, ThrustDecomposition
+from ..numerics.sampling import decimate, savgol_smooth, uniform_step
+from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
+from ..units import MPA
 from . import calibration as cal
 from . import faultmode, onset
 from . import reconstruct as rc
 from .plausibility import check_plausibility
 from ..numerics.threads import one_blas_thread
+
+
+#: How Algorithm C reads the pressure trace (docs/model.md, Algorithm C).
+METHODS = ("dynamic", "quasi-steady")
+
+
+def check_method(method: str) -> str:
+    """``method`` when it is one of :data:`METHODS`, else an :class:`OptionError` on the analysis method."""
+    if method not in METHODS:
+        raise OptionError(f"unknown method {method!r}; use dynamic or quasi-steady", field="analysis method")
+    return method
 
 
 @dataclass(frozen=True)
@@ -36,9 +50,17 @@ MIN_ANALYSIS_RATE = 2000.0
 def decimate_firing(firing: Firing, motor: Motor) -> tuple[Firing, str | None]:
     """Block means of a fast-sampled firing down to the analysis rate.
 
-    Algorithm C resolves the chamber (time constant tau0, milliseconds) and the hole growth
+    Algorithm C resolves the chamber (time constant tau0 [s], milliseconds) and the hole growth
     (seconds); samples much faster than tau0/20 add only noise, which block averaging reduces by
     sqrt(q). The analysis rate is max(2 kHz, 20/tau0); a slower record is left as it is.
+
+    The block means are :func:`srbfdp.numerics.sampling.decimate`. The factor is chosen from the
+    chamber time for resolution (20 samples per tau0), not for the inference's midpoint bias
+    (``track``) or posterior honesty (the growth fits), and it is the record's rate over the
+    analysis rate in floor division of the rates, q = rate // target: a record at exactly q
+    times the analysis rate keeps q (the same bound written as a block time over the step,
+    :func:`~srbfdp.numerics.sampling.block_length`, differs by one for some such records, by
+    the rounding of the two times). A block is flagged if any of its samples is.
     """
     from ..model.ldpm import chamber_time_constant
 
@@ -51,13 +73,10 @@ def decimate_firing(firing: Firing, motor: Motor) -> tuple[Firing, str | None]:
     if q < 2:
         return firing, None
     m = t.size // q
-
-    def block(x):
-        return x[: m * q].reshape(m, q).mean(axis=1)
-
+    tb, pb = decimate(t, firing.pressure, q, min_blocks=0)
+    fb = None if firing.thrust is None else decimate(t, firing.thrust, q, min_blocks=0)[1]
     flags = None if firing.flags is None else firing.flags[: m * q].reshape(m, q).any(axis=1)
-    out = replace(firing, time=block(t), pressure=block(firing.pressure),
-                  thrust=None if firing.thrust is None else block(firing.thrust), flags=flags)
+    out = replace(firing, time=tb, pressure=pb, thrust=fb, flags=flags)
     return out, f"analysed at {rate / q:.0f} Hz: block means of {q} samples of the {rate:.0f} Hz record"
 
 
@@ -70,8 +89,8 @@ def check_ignition(firing: Firing, motor: Motor) -> None:
         from .plausibility import check_ignition_hint
 
         raise FiringFileError(
-            f"no ignition found: the peak pressure is {p_max / 1e6:.3f} MPa absolute, close to ambient "
-            f"({pa / 1e6:.3f} MPa); check the pressure column and its unit (gauge readings need --pressure-gauge)"
+            f"no ignition found: the peak pressure is {p_max / MPA:.3f} MPa absolute, close to ambient "
+            f"({pa / MPA:.3f} MPa); check the pressure column and its unit (gauge readings need --pressure-gauge)"
             f"{check_ignition_hint(firing, motor, p_max)}",
             source=firing.source, field=firing.columns.get("pressure"),
         )
@@ -81,7 +100,7 @@ def check_ignition(firing: Firing, motor: Motor) -> None:
 def analyze_firing(
     firing: Firing, motor: Motor, options: AnalyzeOptions = AnalyzeOptions(), *, nominal: list[Firing] | None = None,
 ) -> AnalysisResult:
-    """Analyse a firing against its design (CONTRACT.md ``analyze``).
+    """Analyse a firing against its design (docs/cli.md, 'analyze').
 
     Parameters
     ----------
@@ -95,8 +114,7 @@ def analyze_firing(
         Nominal firings of the same motor to calibrate on (``--calibrate-on``); else the
         firing's own start is taken as nominal up to ``calibrate_until``.
     """
-    if options.method not in ("dynamic", "quasi-steady"):
-        raise OptionError(f"unknown method {options.method!r}; use dynamic or quasi-steady", field="--method")
+    check_method(options.method)
     check_ignition(firing, motor)
     plausibility_notes = check_plausibility(firing, motor)  # units, clock and gaps against the design
     firing, note = decimate_firing(firing, motor)
@@ -105,13 +123,13 @@ def analyze_firing(
     if options.calibrate_until is not None and not (window.ignition < options.calibrate_until <= t[-1]):
         raise OptionError(
             f"{options.calibrate_until:g} s is outside the burn ({window.ignition:.3g}-{window.burnout:.3g} s)",
-            field="--calibrate-until",
+            field="calibration end",
         )
     notes: list[str] = list(firing.notes) + plausibility_notes + ([note] if note else [])
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
     baseline = _baseline(motor, nominal, options, notes)
-    h, _ = rc.uniform_step(t)
+    h, _ = uniform_step(t)
     burn_time = window.burnout - window.ignition
     block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
     s_t0 = motor.nozzle.throat_area
@@ -147,11 +165,10 @@ def analyze_firing(
                 f"the burn runs past the baseline's web ({baseline.web[0] * 1e3:.2f}-{baseline.web[-1] * 1e3:.2f} mm) "
                 f"for {past.mean():.0%} of its samples: there the correction is held at its edge and the design's "
                 "shape uncertainty applies")
-        calib = replace(calib, details={**calib.details, "baseline": {
-            "sources": list(baseline.sources), "web_m": [float(baseline.web[0]), float(baseline.web[-1])],
-            "correction_range": [float(np.min(baseline.correction)), float(np.max(baseline.correction))],
-            "spread_max": float(np.max(baseline.spread)),
-            "smoother": "cubic smoothing spline, penalty by generalised cross-validation"}})
+        calib = replace(calib, baseline=BaselineInfo(
+            sources=tuple(baseline.sources), web_m=(float(baseline.web[0]), float(baseline.web[-1])),
+            correction_range=(float(np.min(baseline.correction)), float(np.max(baseline.correction))),
+            spread_max=float(np.max(baseline.spread))))
     # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
     det_neg = onset.detect_onset(t, -rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
@@ -173,6 +190,7 @@ def analyze_firing(
     fm = faultmode.classify(
         t, rec.effective_throat_area, rec.nozzle_throat_area, by_dir, anomaly=anomaly, onset_s=on, active=rec.active,
         block_s=block, sites=motor.fault_sites, throat_area0=s_t0, excess_sign=sign,
+        exponent=motor.propellant.burn_rate.exponent(p), pressure_channel=firing.columns.get("pressure"),
     )
     site = _site(motor, fm.site)
     detected = det.detected and fm.mode in ("case_breach", "undetermined")
@@ -181,7 +199,7 @@ def analyze_firing(
         rec = rc.reconstruct(
             t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
             flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
-            throat=rc.savgol_smooth(t, by_dir["radial"], block),
+            throat=savgol_smooth(t, by_dir["radial"], block),
         )
         det2 = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                   delta=options.delta, threshold=options.threshold)
@@ -225,7 +243,7 @@ def analyze_firing(
             rec.active, rec.effective_throat_area, rec.nozzle_throat_area + hole)),
         thrust=thrust, breach=breach, fault_mode=fm.mode, fault_mode_reason=fm.reason,
         ignition_s=window.ignition, burnout_s=window.burnout, total_impulse_Ns=impulse,
-        calibration=calib.as_dict(), notes=tuple(notes),
+        calibration=calib, notes=tuple(notes),
         inputs={"method": options.method, "calibrate_until_s": options.calibrate_until,
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
@@ -249,17 +267,21 @@ def _baseline(motor: Motor, nominal, options, notes: list[str]):
 
 
 def _calibration_web(t, p, motor: Motor, window, calib) -> float:
-    """Web [m] at the middle of the calibration window (mid-web for a sister's whole burn)."""
-    from ..physics.burn import web_from_pressure
+    """Web [m] at the middle of the calibration window (mid-web for a sister's whole burn).
 
+    :func:`srbfdp.model.trace.trace_state` up to that time, integrated from the first sample
+    at or after ignition and clipped at the web thickness (as the forecast's start state).
+    """
     if calib.window_s is None:
         return 0.5 * motor.grain.web_thickness
     t_mid = 0.5 * (calib.window_s[0] + calib.window_s[1])
     sel = (t >= window.ignition) & (t <= t_mid)
     if sel.sum() < 2:
         return 0.0
-    law = motor.propellant.burn_rate.scaled(calib.burn_rate_scale)
-    return float(min(web_from_pressure(t[sel], np.maximum(p[sel], 0.0), law)[-1], motor.grain.web_thickness))
+    upto = t <= t_mid
+    state = trace_state(t[upto], p[upto], motor, ignition=window.ignition, burn_rate_scale=calib.burn_rate_scale,
+                        origin="ignition")
+    return float(state.web[-1])
 
 
 def _site(motor: Motor, name: str | None) -> FaultSite | None:
@@ -287,12 +309,12 @@ def _calibration(firing, motor, window, options, nominal):
         kf = [c.thrust_scale for c in cals if c.thrust_scale is not None]
         # the burn-rate scale of this firing's own web still applies (same motor, another day)
         f_a, note = cal.web_burn_rate_scale(firing.time, firing.pressure, motor, window) if options.web_calibration else (1.0, None)
-        return cal.Calibration(
+        return Calibration(
             burn_rate_scale=f_a, flow_scale=k, flow_scale_sigma=sig,
             thrust_scale=float(np.mean(kf)) if kf and firing.thrust is not None else None,
             source="; ".join(c.source for c in cals), window_s=None,
             notes=tuple(n for c in cals for n in c.notes) + ((note,) if note else ()),
-            details={"per_firing": [c.as_dict() for c in cals]},
+            per_firing=tuple(cals),
         )
     return cal.calibrate(
         firing.time, firing.pressure, motor, window, thrust=firing.thrust, until=options.calibrate_until,

@@ -34,10 +34,10 @@ import numpy as np
 from scipy.interpolate import make_smoothing_spline
 
 from ..motor import Baseline, Motor
+from ..numerics.sampling import block_means, uniform_step
 from ..results import Firing
 from . import reconstruct as rc
 from .calibration import web_burn_rate_scale, web_scale_sigma
-from .onset import block_means
 
 #: Points of the stored web grid.
 GRID_POINTS = 101
@@ -62,7 +62,7 @@ def sister_ratio(firing: Firing, motor: Motor, method: str = "dynamic") -> Siste
     f_a, _ = web_burn_rate_scale(t, p, motor, window)
     rec = rc.reconstruct(t, p, motor, window, method=method, burn_rate_scale=f_a)
     ratio = rec.effective_throat_area / rec.nozzle_throat_area
-    h, _ = rc.uniform_step(t)
+    h, _ = uniform_step(t)
     block = max(rc.hole_smoothing_window(h, window.burnout - window.ignition), 3 * h)
     mask = rec.active & np.isfinite(ratio)
     _, wb = block_means(t, rec.web, mask, block)
@@ -134,24 +134,3 @@ def learn_baseline(firings: list[Firing], motor: Motor, *, method: str = "dynami
     if all(f.thrust_ratio is not None for f in fits):
         thrust = np.mean([make_smoothing_spline(f.web, f.thrust_ratio)(grid) for f in fits], axis=0)
     return Baseline(web=grid, correction=k, spread=spread, sources=names, thrust_correction=thrust)
-
-
-def baseline_scale(baseline: Baseline, web, motor: Motor):
-    """k(R) and its relative sigma along a firing's web, and the mask where R is past the baseline.
-
-    Beyond the learned range k is held at its edge value and the design's shape uncertainty
-    (``burn_area_shape`` per web from the edge, and the web-end spread) takes over.
-    """
-    web = np.asarray(web, dtype=float)
-    k = np.interp(web, baseline.web, baseline.correction)
-    sig = np.interp(web, baseline.web, baseline.spread)
-    lo, hi = float(baseline.web[0]), float(baseline.web[-1])
-    outside = (web < lo) | (web > hi)
-    edge = np.where(web > hi, hi, lo)
-    # held at the edge: the error grows with the distance times the edge slope, and the design's shape error
-    dk = np.gradient(baseline.correction, baseline.web)
-    slope = np.where(web > hi, abs(dk[-1] / baseline.correction[-1]), abs(dk[0] / baseline.correction[0]))
-    beyond = np.hypot(motor.uncertainty.burn_area_shape / motor.grain.web_thickness, slope) * np.abs(web - edge)
-    end = rc.burnout_spread_sigma(web, motor)
-    extra = np.where(outside, np.hypot(beyond, np.where(web > hi, end, 0.0)), 0.0)
-    return k, np.hypot(sig, extra), outside

@@ -1,4 +1,4 @@
-"""Calibration of the nominal baseline before a breach is read (MODEL.md, end of Algorithm C).
+"""Calibration of the nominal baseline before a breach is read (docs/model.md, end of Algorithm C).
 
 A 1 % error in any of eta, c*, a, rho_p goes straight into s_h = s_et - s_t, and real designs
 miss real motors by more. Two corrections are made, both recorded in ``summary.json``:
@@ -16,13 +16,14 @@ miss real motors by more. Two corrections are made, both recorded in ``summary.j
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 
+from ..model.trace import trace_state
 from ..motor import Motor
-from ..physics import burn
+from ..numerics.sampling import robust_sigma, uniform_step
+from ..results import Calibration
 from . import reconstruct as rc
 
 #: Default calibration window: this fraction of the burn after the ignition transient.
@@ -31,54 +32,31 @@ DEFAULT_SELF_FRACTION = 0.15
 WEB_SCALE_RANGE = (0.6, 1.6)
 
 
-@dataclass(frozen=True)
-class Calibration:
-    burn_rate_scale: float = 1.0  # f_a on a_ref [-]
-    flow_scale: float = 1.0  # k = nominal s_et/s_t [-]
-    flow_scale_sigma: float | None = None  # relative one-sigma of k
-    thrust_scale: float | None = None  # k_F = nominal s_t(thrust)/s_t(law) [-]
-    source: str = "none"
-    window_s: tuple[float, float] | None = None
-    notes: tuple[str, ...] = ()
-    details: dict[str, Any] = field(default_factory=dict)
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "source": self.source,
-            "window_s": list(self.window_s) if self.window_s else None,
-            "burn_rate_scale": self.burn_rate_scale,
-            "flow_scale": self.flow_scale,
-            "flow_scale_sigma": self.flow_scale_sigma,
-            "thrust_scale": self.thrust_scale,
-            "meaning": {
-                "burn_rate_scale": "factor applied to the design's a_ref (from web / integral of r_b dt)",
-                "flow_scale": "nominal s_et/s_t; the design's a*rho_p*c*/s_t product is off by this factor",
-                "thrust_scale": "nominal F/(eta C_F p s_t); eta*s_t from thrust vs the design's",
-            },
-            "notes": list(self.notes),
-            **self.details,
-        }
-
-
 def web_scale_sigma(t, window: rc.BurnWindow) -> float:
     """Relative one-sigma of the web calibration f_a [-]: the web burnout is known to half the
     spread between the tail-off knee and the steepest fall (or to the sampling step, if larger),
     over the burn time."""
-    h, _ = rc.uniform_step(np.asarray(t, dtype=float))
+    h, _ = uniform_step(np.asarray(t, dtype=float))
     burn = max(window.burnout - window.ignition, h)
     knee = window.tail_start if np.isfinite(window.tail_start) else window.burnout
     return float(max(h, abs(window.burnout - knee)) / burn)
 
 
 def web_burn_rate_scale(t, p, motor: Motor, window: rc.BurnWindow) -> tuple[float, str | None]:
-    """f_a = web / integral_{ignition}^{burnout} r_b(p) dt [-], and a note when not applied."""
+    """f_a = web / integral_{ignition}^{burnout} r_b(p) dt [-], and a note when not applied.
+
+    The integral is the design law's web of :func:`srbfdp.model.trace.trace_state` from the
+    first sample at or after ignition to the burnout, not clipped (web_clip None) [m].
+    """
     sel = (t >= window.ignition) & (t <= window.burnout)
     if sel.sum() < 5:
         return 1.0, "web calibration skipped: too few samples between ignition and burnout"
-    R = burn.web_from_pressure(t[sel], np.maximum(p[sel], 0.0), motor.propellant.burn_rate)
-    if R[-1] <= 0:
+    upto = t <= window.burnout
+    R_end = float(trace_state(t[upto], p[upto], motor, ignition=window.ignition, origin="ignition",
+                              web_clip=None).web[-1])
+    if R_end <= 0:
         return 1.0, "web calibration skipped: no burn found"
-    f = motor.grain.web_thickness / float(R[-1])
+    f = motor.grain.web_thickness / R_end
     lo, hi = WEB_SCALE_RANGE
     if not lo <= f <= hi:
         return 1.0, (
@@ -91,7 +69,7 @@ def web_burn_rate_scale(t, p, motor: Motor, window: rc.BurnWindow) -> tuple[floa
 def thrust_throat(t, p, thrust, motor: Motor, s_et=None, axial_sign: float = 0.0):
     """Nozzle throat read from the load cell [m2]: s_t = (F/p - sign C_Fh s_et)/(eta C_F - sign C_Fh).
 
-    From F = eta C_F p s_t + sign C_Fh p (s_et - s_t) (MODEL.md, 'When thrust is measured'):
+    From F = eta C_F p s_t + sign C_Fh p (s_et - s_t) (docs/model.md, 'When thrust is measured'):
     the axial part of a sonic hole jet (C_Fh = C_F at eps = 1) is taken off when the
     hypothesis is a forward (sign -1) or aft (+1) jet. C_F depends on eps = A_e/s_t, so two
     fixed-point passes are made (C_F changes by < 0.1 % per % of throat).
@@ -155,9 +133,9 @@ def calibrate(
         if sel.sum() < 3:
             return Calibration(source="none", notes=tuple(notes + ["no burning samples to calibrate on"]))
     k = float(np.median(ratio[sel]))
-    h, _ = rc.uniform_step(t)
+    h, _ = uniform_step(t)
     n_eff = max(sel.sum() * h / max(rc.hole_smoothing_window(h, burn_time), h), 1.0)
-    k_sigma = float(rc.robust_sigma(ratio[sel]) / k / np.sqrt(n_eff))
+    k_sigma = float(robust_sigma(ratio[sel]) / k / np.sqrt(n_eff))
     # a slow drift inside the window is model error too: add half the change across it
     tt = t[sel]
     if tt.size > 5 and tt[-1] > tt[0]:

@@ -1,4 +1,4 @@
-"""Fault mode from pressure and thrust together (paper Sec. 8; MODEL.md, Algorithm C note).
+"""Fault mode from pressure and thrust together (paper Sec. 8; docs/model.md, Algorithm C note).
 
 Three throat areas are compared after the calibration (each divided by its nominal ratio):
 
@@ -20,6 +20,15 @@ post-onset burn, in units of their noise) wins; site probabilities come from the
 of the breach hypotheses (exp(-chi2/2), normalised, equal priors). Without thrust only s_et and
 s_t,law exist, and an excess of s_et can be a hole, an eroding throat or a burn-area deficit
 alike: the mode is then ``undetermined`` and the reason says so.
+
+``sensor_anomaly`` (given the local burn-rate exponent ``n``): the pressure transducer, not the
+motor. A gain error ``g(t)`` of the measured pressure ``p_m = g p`` leaves the thrust as it was but
+moves both throats read through ``p_m``: the mass balance (docs/model.md, quasi-steady
+``s_et = rho_p S_b r(p) c* / p`` with ``r = a p^n``) gives ``s_et ∝ g^(n-1)``, the load cell's
+``s_t,F = F/(eta C_F p_m) ∝ 1/g``. Eliminating ``g`` leaves what must vanish:
+``s_et - s_t,law^n s_t,F^(1-n)``. As ``n -> 0`` this is the nozzle residual (the two cannot be told
+apart), so the sensor wins only when its chi-square is below ``SENSOR_MARGIN`` times every motor
+mode's: it never takes a verdict the motor modes explain as well.
 """
 
 from __future__ import annotations
@@ -29,8 +38,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..motor import FaultSite
-from .onset import block_means
-from .reconstruct import robust_sigma
+from ..numerics.sampling import block_means, robust_sigma
+
+#: the sensor hypothesis must fit this much better (chi-square ratio) than every motor mode [-]
+SENSOR_MARGIN = 0.25
 
 
 @dataclass(frozen=True)
@@ -54,6 +65,7 @@ def classify(
     t, s_et, s_t_law, s_t_thrust_by_dir: dict[str, np.ndarray] | None, *, anomaly: bool, onset_s: float | None,
     active, block_s: float, sites: tuple[FaultSite, ...], throat_area0: float,
     excess_sign: float,
+    exponent=None, pressure_channel: str | None = None,
 ) -> FaultModeResult:
     """Decide the fault mode; see the module docstring.
 
@@ -66,6 +78,10 @@ def classify(
         Whether the onset detector (on |s_et - s_t,law|) raised an alarm.
     excess_sign : float
         Sign of the post-onset mean of s_et - s_t,law (+1 hole-like, -1 overpressure).
+    exponent : float or ndarray, optional
+        Local burn-rate exponent n at each sample [-]; enables ``sensor_anomaly``.
+    pressure_channel : str, optional
+        The pressure column's name, for the sensor verdict.
     """
     if not anomaly:
         return FaultModeResult("nominal", "the effective throat follows the nominal throat within its band")
@@ -99,6 +115,22 @@ def classify(
     best_site = min(site_chi2, key=site_chi2.get)
     chi2["case_breach"] = site_chi2[best_site]
     mode = min(chi2, key=chi2.get)
+    if exponent is not None:
+        n = np.clip(np.asarray(exponent, dtype=float), 0.0, 0.99)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r_sen = s_et - np.abs(s_t_law) ** n * np.abs(radial) ** (1.0 - n)
+        c_sen = _chi2(t, np.nan_to_num(r_sen), post, block_s, noise(np.nan_to_num(r_sen)))
+        if c_sen < SENSOR_MARGIN * min(chi2.values()):
+            chi2["sensor_anomaly"] = c_sen
+            name = f"{pressure_channel!r} " if pressure_channel else ""
+            reason = (
+                f"the pressure channel {name}drifts: its gain change explains s_et and the thrust-derived throat "
+                f"together while the thrust goes on as before (chi2 {c_sen:.2g} against {min(chi2[k] for k in chi2 if k != 'sensor_anomaly'):.2g} "
+                "for the best motor mode); not a breach: check the transducer"
+            )
+            return FaultModeResult("sensor_anomaly", reason, None, None, {}, chi2)
+        chi2["sensor_anomaly"] = c_sen
+        mode = min((k for k in chi2 if k != "sensor_anomaly"), key=chi2.get)
     finite = {k: v for k, v in site_chi2.items() if np.isfinite(v)}
     scores: dict[str, float] = {}
     if finite:

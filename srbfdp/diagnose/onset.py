@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .reconstruct import robust_sigma
+from ..numerics.sampling import block_means, robust_sigma
 
 #: Smallest breach of interest, as a fraction of the nominal throat area.
 DEFAULT_DELTA = 0.02
@@ -53,19 +53,6 @@ class OnsetResult:
             "statistic_max": self.statistic_max,
             "alarm_s": self.alarm_s,
         }
-
-
-def block_means(t, x, mask, block_s: float):
-    """Means of x over consecutive blocks of ``block_s`` seconds inside ``mask``; returns (t_start, mean)."""
-    t = np.asarray(t)[mask]
-    x = np.asarray(x)[mask]
-    if t.size == 0:
-        return np.empty(0), np.empty(0)
-    idx = np.floor((t - t[0]) / block_s).astype(np.int64)
-    starts = np.flatnonzero(np.r_[True, np.diff(idx) != 0])
-    sums = np.add.reduceat(x, starts)
-    counts = np.diff(np.r_[starts, x.size])
-    return t[starts], sums / counts
 
 
 def detect_onset(

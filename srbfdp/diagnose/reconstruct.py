@@ -1,6 +1,8 @@
-"""Algorithm C: the hole area from a pressure trace (paper Sec. 6; MODEL.md 'Algorithm C').
+"""Algorithm C: the hole area from a pressure trace (paper Sec. 6; docs/model.md 'Algorithm C').
 
-Steps, each vectorised over the samples:
+Steps, each vectorised over the samples (1-4 are :func:`srbfdp.model.trace.trace_state`, which
+holds the clipping rules: no burning before ignition, p >= 0 in the integrals; here the web is
+clipped just past the web thickness, so S_b = 0 once it is burned through):
 
 1. nozzle throat s_t(t) from the ablation law integrated with the measured p(t) (Eq. 21 form);
 2. web R(t) = integral a p^n dt from ignition;
@@ -28,10 +30,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import savgol_filter
 
-from ..motor import Motor
-from ..physics import ablation, burn
+from ..model.trace import PAST_WEB, trace_state
+from ..motor import Baseline, Motor
+from ..numerics.sampling import robust_sigma, savgol_smooth, uniform_step
+from ..physics import burn
 from ..results import Reconstruction
 
 
@@ -46,53 +49,6 @@ class BurnWindow:
     i_ignition: int
     i_burnout: int
     tail_start: float = float("nan")  # the knee where the final descent starts
-
-
-def uniform_step(t: np.ndarray) -> tuple[float, bool]:
-    """Median step [s] and whether the sampling is uniform within 1 %."""
-    dt = np.diff(t)
-    h = float(np.median(dt))
-    return h, bool(np.all(np.abs(dt - h) <= 0.01 * h))
-
-
-def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
-    """Savitzky-Golay smoothing (or derivative) of y(t) with a window in seconds.
-
-    Irregular sampling is resampled onto a uniform grid of the median step first and the
-    result interpolated back. Returns an array like ``y``.
-    """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    h, uniform = uniform_step(t)
-    if uniform:
-        tu, yu = t, y
-    else:
-        tu = np.arange(t[0], t[-1] + 0.5 * h, h)
-        yu = np.interp(tu, t, y)
-    n = int(round(window_s / h))
-    if n > _MAX_WINDOW and yu.size >= 4 * _MAX_WINDOW:
-        # a long window on a fast-sampled trace: the same smoothing on block means (the cost of
-        # a direct filter grows as N * window), interpolated back to the samples
-        q = n // (_MAX_WINDOW // 2)
-        m = yu.size // q
-        yc = yu[: m * q].reshape(m, q).mean(axis=1)
-        tc = tu[: m * q].reshape(m, q).mean(axis=1)
-        nc = max(int(round(window_s / (h * q))) | 1, order + 3 if (order + 3) % 2 else order + 4)
-        oc = savgol_filter(yc, min(nc, m if m % 2 else m - 1), order, deriv=deriv, delta=h * q, mode="interp")
-        out = np.interp(tu, tc, oc)
-        return out if uniform else np.interp(t, tu, out)
-    n = max(n | 1, order + 3 if (order + 3) % 2 else order + 4)
-    if n > yu.size:
-        n = yu.size if yu.size % 2 else yu.size - 1
-    if n <= order:
-        out = np.gradient(yu, tu) if deriv else yu
-    else:
-        out = savgol_filter(yu, n, order, deriv=deriv, delta=h, mode="interp")
-    return out if uniform else np.interp(t, tu, out)
-
-
-#: Longest Savitzky-Golay window applied directly, in samples.
-_MAX_WINDOW = 201
 
 
 def find_burn_window(t: np.ndarray, p: np.ndarray, ambient_pressure: float) -> BurnWindow:
@@ -184,42 +140,6 @@ def hole_smoothing_window(step: float, burn_time: float) -> float:
     return float(max(7 * step, 0.005 * burn_time))
 
 
-def effective_throat(
-    t, p, motor: Motor, web, burn_area, free_volume, *, method: str = "dynamic", kappa: float | None = None,
-    burn_rate_scale: float = 1.0, dp_window: float | None = None,
-):
-    """Effective discharge area s_et [m2] from the mass balance (Algorithm C step 4).
-
-    quasi-steady: ``s_et = c* rho_p S_b r_b / p`` (= a rho_p c* S_b / p^(1-n), the paper);
-    dynamic: ``s_et = c* [(rho_p - rho) S_b r_b - V/(kappa R_g T0) dp/dt] / p`` with rho = p/(R_g T0).
-
-    Parameters
-    ----------
-    t : array_like
-        Time. [s]
-    p : array_like
-        Chamber pressure. [Pa]
-    web, burn_area, free_volume : array_like
-        R [m], S_b [m2], V [m3] along the samples.
-    kappa : float, optional
-        Storage coefficient between 1 (isothermal) and gamma (adiabatic); default gamma,
-        as in Eq. 20 (the LDPM's energy equation makes fast changes adiabatic).
-    """
-    pr = motor.propellant
-    p = np.maximum(np.asarray(p, dtype=float), 1.0)
-    rb = pr.burn_rate.rate(p) * burn_rate_scale
-    gen = burn_area * rb
-    if method == "quasi-steady":
-        return pr.cstar * pr.density * gen / p
-    if method != "dynamic":
-        raise ValueError(f"unknown method {method!r}")
-    k = pr.gamma if kappa is None else kappa
-    rho = p / pr.rgt0
-    h, _ = uniform_step(np.asarray(t))
-    dpdt = savgol_smooth(t, p, dp_window or 7 * h, deriv=1)
-    return pr.cstar * ((pr.density - rho) * gen - free_volume / (k * pr.rgt0) * dpdt) / p
-
-
 def design_shape_sigma(web, motor: Motor, web_ref: float | None = None):
     """Relative one-sigma error of the design's S_b(R) a c* product along the web [-].
 
@@ -262,13 +182,27 @@ def burnout_spread_sigma(web, motor: Motor):
     return np.interp(web, grid, np.minimum(rel, 1.0))
 
 
-def robust_sigma(x: np.ndarray) -> float:
-    """1.4826 * MAD: the standard deviation of Gaussian samples, robust to outliers."""
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return 0.0
-    return float(1.4826 * np.median(np.abs(x - np.median(x))))
+def baseline_scale(baseline: Baseline, web, motor: Motor):
+    """k(R) and its relative sigma along a firing's web, and the mask where R is past the baseline.
+
+    ``baseline`` is a learned correction (:func:`srbfdp.diagnose.baseline.learn_baseline`).
+
+    Beyond the learned range k is held at its edge value and the design's shape uncertainty
+    (``burn_area_shape`` per web from the edge, and the web-end spread) takes over.
+    """
+    web = np.asarray(web, dtype=float)
+    k = np.interp(web, baseline.web, baseline.correction)
+    sig = np.interp(web, baseline.web, baseline.spread)
+    lo, hi = float(baseline.web[0]), float(baseline.web[-1])
+    outside = (web < lo) | (web > hi)
+    edge = np.where(web > hi, hi, lo)
+    # held at the edge: the error grows with the distance times the edge slope, and the design's shape error
+    dk = np.gradient(baseline.correction, baseline.web)
+    slope = np.where(web > hi, abs(dk[-1] / baseline.correction[-1]), abs(dk[0] / baseline.correction[0]))
+    beyond = np.hypot(motor.uncertainty.burn_area_shape / motor.grain.web_thickness, slope) * np.abs(web - edge)
+    end = burnout_spread_sigma(web, motor)
+    extra = np.where(outside, np.hypot(beyond, np.where(web > hi, end, 0.0)), 0.0)
+    return k, np.hypot(sig, extra), outside
 
 
 def reconstruct(
@@ -308,23 +242,16 @@ def reconstruct(
     pr = motor.propellant
     h, _ = uniform_step(t)
     burn_time = max(window.burnout - window.ignition, 10 * h)
-    law = pr.burn_rate.scaled(burn_rate_scale) if burn_rate_scale != 1.0 else pr.burn_rate
-    started = t >= window.ignition
-    p_burn = np.where(started, np.maximum(p, 0.0), 0.0)
-    web = np.where(started, burn.web_from_pressure(t, p_burn, law), 0.0)
-    web = np.minimum(web, motor.grain.web_thickness * (1 + 1e-9))
-    s_b = motor.grain.burn_area(web)
-    vol = motor.grain.free_volume(web)
-    r_t = ablation.radius_from_pressure(t, p_burn, motor.nozzle.throat_radius, motor.nozzle.ablation)
-    s_t_law = np.pi * r_t**2
-    s_t = s_t_law if throat is None else np.asarray(throat, dtype=float)
     w_dp = derivative_window(motor, h, burn_time)
-    s_et_raw = effective_throat(t, p, motor, web, s_b, vol, method=method, kappa=kappa,
-                                burn_rate_scale=burn_rate_scale, dp_window=w_dp)
+    # steps 1-4: S_b = 0 once the web is burned through (clipped just past the table), V full
+    state = trace_state(t, p, motor, ignition=window.ignition, burn_rate_scale=burn_rate_scale, web_clip=PAST_WEB,
+                        dp_window=w_dp, method=method, kappa=kappa)
+    law = state.burn_rate_law
+    web, s_b, vol = state.web, state.burn_area, state.free_volume
+    s_t = state.throat_area if throat is None else np.asarray(throat, dtype=float)
+    s_et_raw = state.effective_throat_area
     unc = motor.uncertainty
     if baseline is not None:
-        from .baseline import baseline_scale
-
         flow_scale, k_sigma, _ = baseline_scale(baseline, web, motor)
         # this firing's own web calibration sets the level it is read at
         k_sigma = np.hypot(k_sigma, flow_scale_sigma or 0.0)

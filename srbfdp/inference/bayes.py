@@ -1,6 +1,6 @@
 """Dynamical Bayesian inference of drift coefficients and noise intensity (paper Sec. 4, Eq. 12-16).
 
-The model (MODEL.md, 'Dynamical inference'; Smelyanskiy et al., Phys. Rev. E 72, 026202, 2005)
+The model (docs/model.md, 'Dynamical inference'; Smelyanskiy et al., Phys. Rev. E 72, 026202, 2005)
 is the stochastic differential equation
 
 .. math:: \\dot x = U(x, t)\\, c + f_0(x, t) + \\sqrt{D}\\, \\xi(t)
@@ -26,7 +26,7 @@ BLAS and reused by the fixed-point iteration, which is small-matrix algebra.
 
 Validity: the midpoint (Euler) discretisation needs ``|df/dx| h << 1``; the relative bias of a
 relaxation rate ``lambda`` is of order ``(lambda h)^2 / 12``. Sensor noise is not in the model:
-see :func:`decimate_for_inference`.
+see :func:`srbfdp.numerics.sampling.decimate`.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from scipy import linalg as sla
 
 from srbfdp.errors import ConvergenceError, InputError
 from .models import LinearDriftModel
-from .sampling import uniform_step
+from ..numerics.sampling import uniform_step
 
 __all__ = ["Posterior", "Increments", "infer", "infer_increments", "increments"]
 
@@ -89,7 +89,7 @@ def _paths(x, h, t):
     else:
         ts = list(h) if isinstance(h, (list, tuple)) else [h]
         ts = [np.asarray(ti, dtype=float) for ti in ts]
-        steps = [uniform_step(ti) for ti in ts]
+        steps = [uniform_step(ti, rtol=1e-3, require=True)[0] for ti in ts]
         step = float(np.mean(steps))
         if max(abs(s - step) for s in steps) > 1e-3 * step:
             raise InputError("trajectories have different steps", field="t")
@@ -441,7 +441,8 @@ def infer(x, h, model: LinearDriftModel, prior_mean=None, prior_cov=None, D0=Non
         Keep the ``-v/2`` term of Eq. 15 (default; dropping it biases c, for tests only).
     increment_variance_factor : float
         Known ratio E[D_estimated]/D from preprocessing (e.g.
-        :func:`block_average_variance_factor` after :func:`decimate_for_inference`); D of Eq. 13
+        :func:`~srbfdp.numerics.sampling.block_average_variance_factor` after
+        :func:`~srbfdp.numerics.sampling.decimate`); D of Eq. 13
         is divided by it. [-]
     raise_on_failure : bool
         Raise ConvergenceError instead of returning ``converged=False``.

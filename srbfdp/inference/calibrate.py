@@ -1,6 +1,6 @@
 """Posterior of the identifiable nominal parameters from nominal firings (paper Sec. 4 and 7). Writes nothing.
 
-Eq. 20 (MODEL.md 'Prognostics'), with ``sqrt(R_g T0) = c* Gamma`` and ``r_b = a rbar(p)``:
+Eq. 20 (docs/model.md 'Prognostics'), with ``sqrt(R_g T0) = c* Gamma`` and ``r_b = a rbar(p)``:
 
 .. math::
 
@@ -63,7 +63,8 @@ from ..errors import ConvergenceError, InputError
 from ..motor import Ablation, Motor
 from .models import LinearDriftModel
 from .bayes import chol_solve, sufficient_stats, increments
-from .sampling import block_average_variance_factor, decimate_for_inference
+from ..model.trace import trace_state
+from ..numerics.sampling import block_average_variance_factor, decimate, savgol_smooth, uniform_step
 from .track import burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
 from ..numerics.threads import one_blas_thread
 
@@ -200,16 +201,14 @@ def eq20_parameter_model(terms, motor: Motor, t, p, *, rate_scale: float, burnou
     p_burnout : float
         Pressure at burnout. [Pa]
     """
-    from ..physics import ablation
-
     pr = motor.propellant
     g, G2, cs, rho = pr.gamma, pr.Gamma ** 2, pr.cstar, pr.density
     law = pr.burn_rate
     t = np.asarray(t, dtype=float)
-    started = t >= terms.t[0]
-    r_basis = ablation.radius_from_pressure(t, np.where(started, np.maximum(p, 0.0), 0.0),
-                                            motor.nozzle.throat_radius, _ablation_basis(motor))
-    ds = np.pi * r_basis ** 2 - motor.nozzle.throat_area
+    # the basis throat from the start of the terms' record (their first sample), not the burn's
+    # ignition: the pre-ignition pressure ablates it too
+    basis = trace_state(t, p, motor, ignition=terms.t[0], ablation=_ablation_basis(motor))
+    ds = basis.throat_area - motor.nozzle.throat_area
     s0 = motor.nozzle.throat_area
     k = (g - 1.0) / (2.0 * g)
 
@@ -242,14 +241,14 @@ def eq20_parameter_model(terms, motor: Motor, t, p, *, rate_scale: float, burnou
 def _prepare(t, p, motor: Motor, max_lambda_h: float):
     """Burn window, web scale, terms, relaxation rate and the regime of one firing."""
     from ..diagnose import calibration as cal
-    from ..diagnose.reconstruct import find_burn_window, uniform_step as rc_step
+    from ..diagnose.reconstruct import find_burn_window
 
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     bw = find_burn_window(t, p, motor.ambient_pressure)
     f_w, note = cal.web_burn_rate_scale(t, p, motor, bw)
     notes = [note] if note else []
-    h, uniform = rc_step(t)
+    h, uniform = uniform_step(t)
     burn_time = max(bw.burnout - bw.ignition, h)
     web_sigma = float(np.hypot(WEB_SIGMA, h / burn_time))
     terms = burn_terms(t, p, motor, bw.ignition, f_w)
@@ -279,7 +278,7 @@ def _dynamic_increments(t, p, motor, bw, terms, lam, h, rate_scale):
     # Eq. 20 does not describe (in simulation it biased c* by +6 %)
     sel = (t >= span_b[0]) & (t <= t_b)
     n_dec = choose_decimation(lam_all, h, float(t_b - span_b[0]))
-    td, pd_ = decimate_for_inference(t[sel], p[sel], n_dec)
+    td, pd_ = decimate(t[sel], p[sel], n_dec)
     p_bo = float(np.interp(bw.burnout, t, p))
     model = eq20_parameter_model(terms, motor, t, p, rate_scale=rate_scale, burnout=bw.burnout, p_burnout=p_bo,
                                  burn_span=span_b)
@@ -321,11 +320,11 @@ def _pooled_fit(incs, vfs, m0, P0, max_iter=100, tol=1e-10):
 
 def _quasi_steady_level(t, p, motor, bw, terms, rate_scale):
     """y = (pdot - X1 - X3)/X2 over the burn: its time mean, standard error, scatter and trend."""
-    from ..diagnose.reconstruct import derivative_window, savgol_smooth, uniform_step as rc_step
+    from ..diagnose.reconstruct import derivative_window
 
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
-    h, _ = rc_step(t)
+    h, _ = uniform_step(t)
     burn_time = max(bw.burnout - bw.ignition, h)
     dpdt = savgol_smooth(t, p, derivative_window(motor, h, burn_time), deriv=1)
     p_bo = float(np.interp(bw.burnout, t, p))

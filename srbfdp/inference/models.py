@@ -4,7 +4,7 @@
 Jacobian term ``v = div U`` of the midpoint rule (Eq. 12, 15) and an optional known drift;
 the builders below make the common ones: a scalar sum of basis functions, the paper's block
 form, Ornstein-Uhlenbeck, a linear system, a polynomial in x and the multiplicative time
-polynomial of MODEL.md Eq. 20 with Eq. 22.
+polynomial of docs/model.md Eq. 20 with Eq. 22.
 """
 
 from __future__ import annotations
@@ -235,7 +235,7 @@ def polynomial_model(powers: Sequence[int] = (0, 1, 2, 3)) -> LinearDriftModel:
 
 def time_polynomial_model(gain, orders=(1, 2, 3, 4, 5), *, t0=0.0, t_scale=1.0,
                           known_drift=None) -> LinearDriftModel:
-    """Multiplicative time polynomial, the shape of MODEL.md Eq. 20 with Eq. 22.
+    """Multiplicative time polynomial, the shape of docs/model.md Eq. 20 with Eq. 22.
 
     .. math:: \\dot x = -g(t)\\, x \\sum_m a_m \\tau^m + f_0(x, t) + \\sqrt{D}\\xi,
               \\qquad \\tau = (t - t_0)/T_{scale}

@@ -1,6 +1,6 @@
-"""The pressure SDE of the prognostics (MODEL.md Eq. 20) as linear-drift models for :mod:`.bayes`.
+"""The pressure SDE of the prognostics (docs/model.md Eq. 20) as linear-drift models for :mod:`.bayes`.
 
-Only p(t) is measured. With T = p/rho ~ T0 (MODEL.md, 'Prognostics'):
+Only p(t) is measured. With T = p/rho ~ T0 (docs/model.md, 'Prognostics'):
 
     dp/dt = -G(t) p (s_t(t) + s_h(t)) + B(t, p) + sqrt(D) xi(t)                    (Eq. 20)
     G(t)  = gamma Gamma sqrt(R_g T0) / V(t)                                          [1/(m2 s)]
@@ -13,7 +13,7 @@ Areas enter the coefficients in units of the initial throat area s_t0, for condi
 Sensor noise: white sensor noise of variance sigma^2 adds 2 sigma^2/h to the estimated D and,
 under the midpoint rule, no first-order bias to the drift coefficients (the increment and the
 midpoint noise are uncorrelated: E[(e1 - e0)(e1 + e0)/2] = 0). Callers block-average the data
-(:func:`.bayes.decimate_for_inference`) when the chamber is slow enough, which shrinks that
+(:func:`srbfdp.numerics.sampling.decimate`) when the chamber is slow enough, which shrinks that
 term; the increment-variance factor of block averaging is passed through.
 """
 
@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.trace import trace_state
+from ..numerics.sampling import uniform_step
 from ..motor import Motor
 from .models import LinearDriftModel
 
@@ -82,11 +84,14 @@ class PressureTerms:
 
 
 def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_rate_scale: float = 1.0,
-                   flow_scale: float = 1.0, baseline=None) -> PressureTerms:
-    """Build the known functions of Eq. 20 from a measured trace (Algorithm C steps 1-3).
+                   flow_scale: float = 1.0, baseline=None, zero_after_burnout: bool = False) -> PressureTerms:
+    """Build the known functions of Eq. 20 from a measured trace (Algorithm C steps 1-3, Eq. 21).
 
-    ``flow_scale`` (the calibration k = nominal s_et/s_t) is folded into the throat so that the
-    nominal Eq. 20 balances at the calibrated level: the model's s_t becomes k s_t.
+    R, S_b, V and s_t are :func:`srbfdp.model.trace.trace_state` over the whole record from
+    ``ignition``, the web clipped at the web thickness (the design curve holds its last area
+    past it unless ``zero_after_burnout``). ``flow_scale`` (the calibration k = nominal s_et/s_t)
+    is folded into the throat so that the nominal Eq. 20 balances at the calibrated level: the
+    model's s_t becomes k s_t.
 
     Parameters
     ----------
@@ -94,26 +99,26 @@ def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_ra
         Time [s] and absolute pressure [Pa].
     ignition : float, optional
         Time the web integral starts from [s]; default the first sample.
+    burn_rate_scale : float
+        f_a on the design's a_ref. [-]
+    flow_scale : float
+        k, the nominal s_et/s_t. [-]
     baseline : motor.Baseline, optional
         A learned correction k(R) along the web; it replaces the scalar ``flow_scale``.
+    zero_after_burnout : bool
+        S_b = 0 once the web is burned through (the tail-off is then the pure blow-down).
     """
-    from ..physics import ablation, burn
-
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     t_ign = t[0] if ignition is None else ignition
-    started = t >= t_ign
-    pb = np.where(started, np.maximum(p, 0.0), 0.0)
-    law = motor.propellant.burn_rate.scaled(burn_rate_scale) if burn_rate_scale != 1.0 else motor.propellant.burn_rate
-    web = np.minimum(np.where(started, burn.web_from_pressure(t, pb, law), 0.0), motor.grain.web_thickness)
-    sb = motor.grain.burn_area(web)
-    vol = motor.grain.free_volume(web)
-    r_t = ablation.radius_from_pressure(t, pb, motor.nozzle.throat_radius, motor.nozzle.ablation)
+    state = trace_state(t, p, motor, ignition=t_ign, burn_rate_scale=burn_rate_scale,
+                        zero_after_burnout=zero_after_burnout)
+    web, sb, vol = state.web, state.burn_area, state.free_volume
     pr = motor.propellant
     gain = pr.gamma * pr.Gamma * np.sqrt(pr.rgt0) / vol
     return PressureTerms(
         t=t, gain=gain, burn_area=sb, free_volume=vol,
-        throat_area=np.pi * r_t**2 * (np.interp(web, baseline.web, baseline.correction) if baseline is not None else flow_scale),
+        throat_area=state.throat_area * (np.interp(web, baseline.web, baseline.correction) if baseline is not None else flow_scale),
         throat_area0=motor.nozzle.throat_area, gamma=pr.gamma, rgt0=pr.rgt0, density=pr.density,
         burn_rate_scale=burn_rate_scale, motor=motor,
     )
@@ -144,7 +149,7 @@ def hole_polynomial_model(terms: PressureTerms, t0: float, t_scale: float, order
     """Eq. 20 with Eq. 22: s_h(t) = s_t0 sum_m a_m tau^m, tau = (t - t0)/t_scale.
 
     Known drift ``B - G p s_t``; basis ``U_m = -G p s_t0 tau^m``; Jacobian term
-    ``v_m = -G s_t0 tau^m`` (MODEL.md: it must be kept).
+    ``v_m = -G s_t0 tau^m`` (docs/model.md: it must be kept).
     """
     a0 = terms.throat_area0
     m = np.asarray(list(orders), dtype=int)
@@ -180,12 +185,12 @@ def increment_log_likelihood(t, p, terms: PressureTerms, hole_area_fn, D: float 
     """Log-likelihood of the pressure increments under Eq. 20 with a given s_h(t) (midpoint rule).
 
     ``-ln L = K/2 ln(2 pi h D) + h/2 sum [ v_k + (pdot_k - f_k)^2 / D ]`` with the Jacobian term
-    v_k = df/dp at the midpoint (MODEL.md, Eq. 12-16). With ``D=None`` the D that maximises it is
+    v_k = df/dp at the midpoint (docs/model.md, Eq. 12-16). With ``D=None`` the D that maximises it is
     used (Eq. 13). Returns (log L, D).
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
-    h = float(np.median(np.diff(t)))
+    h, _ = uniform_step(t)
     pm = 0.5 * (p[1:] + p[:-1])
     tm = 0.5 * (t[1:] + t[:-1])
     pdot = np.diff(p) / np.diff(t)

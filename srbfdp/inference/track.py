@@ -1,6 +1,6 @@
 """Windowed tracking of the effective throat s_et and the noise intensity D over a firing (paper Sec. 4).
 
-The model is Eq. 20 with the effective throat as the one unknown (MODEL.md 'Prognostics';
+The model is Eq. 20 with the effective throat as the one unknown (docs/model.md 'Prognostics';
 :func:`srbfdp.inference.pressure_sde.effective_throat_model`):
 
 .. math:: \\dot p = -G(t)\\, p\\, s_{t0}\\, c + B(t, p) + \\sqrt{D}\\,\\xi(t), \\qquad s_{et} = c\\, s_{t0}
@@ -22,7 +22,7 @@ Choices, stated:
 * **decimation** (sensor noise): the midpoint rule needs ``|df/dp| h << 1``. For Eq. 20,
   ``|df/dp| = G s_t - dB/dp``, about ``gamma (1-n)/tau0`` with tau0 = V/(Gamma s_t sqrt(R_g T0))
   (the p-only model's storage coefficient is the adiabatic one; the two-state LDPM's slow
-  isothermal mode is ``(1-n)/tau0``, MODEL.md). It is computed from the data over the burn (its
+  isothermal mode is ``(1-n)/tau0``, docs/model.md). It is computed from the data over the burn (its
   95th percentile, lambda). Block means of n samples are used with the largest n such that
   ``lambda n h <= 0.1`` (midpoint bias ``(lambda n h)^2/12 <= 0.1 %``) and a window still holds
   at least 50 increments. Sensor noise of variance sigma^2 then adds ``2 sigma^2/(n^2 h)`` to D
@@ -39,19 +39,20 @@ Choices, stated:
 
 from __future__ import annotations
 
-import dataclasses
+import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError, OptionError
 from ..motor import Motor
-from .sampling import decimate_for_inference, block_average_variance_factor
+from ..numerics.sampling import block_average_variance_factor, block_length, decimate, uniform_step
 from .pressure_sde import PressureTerms, effective_throat_model, pressure_terms
 from .sequential import DEFAULT_FALSE_ALARM, WindowedPosterior, detect_changes, infer_windows
 from ..numerics.threads import one_blas_thread
 
-__all__ = ["TrackResult", "track", "burn_terms", "relaxation_rate", "choose_decimation",
+__all__ = ["TrackResult", "track", "check_window", "burn_terms", "relaxation_rate", "choose_decimation",
            "sensor_noise_variance", "DEFAULT_WINDOW", "DEFAULT_DRIFT", "PRIOR_RELATIVE_STD",
            "MAX_LAMBDA_H", "REFUSE_LAMBDA_H", "MIN_INCREMENTS"]
 
@@ -72,9 +73,9 @@ MIN_INCREMENTS = 50
 def burn_terms(t, p, motor: Motor, ignition: float, burn_rate_scale: float = 1.0) -> PressureTerms:
     """The known functions of Eq. 20 with S_b = 0 once the web is burned through.
 
-    :func:`.pressure_terms` clips the web at the web thickness, where the design curve still
-    holds its last area; past web burnout the grain no longer burns, so S_b is set to 0 there
-    (the tail-off is then the pure blow-down ``dp/dt = -G s_t p``).
+    :func:`.pressure_terms` with ``zero_after_burnout``: past web burnout (R >= the web
+    thickness) the grain no longer burns, so S_b is 0 there (the tail-off is then the pure
+    blow-down ``dp/dt = -G s_t p``); the web stays clipped at the web thickness for V.
 
     Parameters
     ----------
@@ -85,15 +86,7 @@ def burn_terms(t, p, motor: Motor, ignition: float, burn_rate_scale: float = 1.0
     burn_rate_scale : float
         Factor on the design's a_ref. [-]
     """
-    from ..physics import burn
-
-    t = np.asarray(t, dtype=float)
-    p = np.asarray(p, dtype=float)
-    terms = pressure_terms(t, p, motor, ignition=ignition, burn_rate_scale=burn_rate_scale)
-    law = motor.propellant.burn_rate.scaled(burn_rate_scale) if burn_rate_scale != 1.0 else motor.propellant.burn_rate
-    started = t >= ignition
-    web = np.where(started, burn.web_from_pressure(t, np.where(started, np.maximum(p, 0.0), 0.0), law), 0.0)
-    return dataclasses.replace(terms, burn_area=np.where(web >= motor.grain.web_thickness, 0.0, terms.burn_area))
+    return pressure_terms(t, p, motor, ignition=ignition, burn_rate_scale=burn_rate_scale, zero_after_burnout=True)
 
 
 def relaxation_rate(terms: PressureTerms, t, p) -> np.ndarray:
@@ -115,6 +108,11 @@ def choose_decimation(lam: float, h: float, window: float, *, max_lambda_h: floa
                       min_increments: int = MIN_INCREMENTS) -> int:
     """Block length n: the largest with ``lam n h <= max_lambda_h`` and ``window/(n h) >= min_increments``.
 
+    The block of :func:`srbfdp.numerics.sampling.decimate` chosen from the measured relaxation
+    rate (about gamma (1-n)/tau0) rather than tau0 itself: the midpoint rule's bias is
+    ``(lam n h)^2 / 12``, so the block is bounded in relaxation times (lam h is the step in
+    those units), and a window must still hold ``min_increments`` increments.
+
     Parameters
     ----------
     lam : float
@@ -124,9 +122,9 @@ def choose_decimation(lam: float, h: float, window: float, *, max_lambda_h: floa
     window : float
         Window length (use the whole span for a single fit). [s]
     """
-    n_rate = int(np.floor(max_lambda_h / max(lam * h, 1e-300)))
-    n_win = int(np.floor(window / (min_increments * h)))
-    return max(1, min(n_rate, n_win))
+    n_rate = block_length(max(lam * h, 1e-300), max_lambda_h)
+    n_win = block_length(min_increments * h, window)
+    return min(n_rate, n_win)
 
 
 def sensor_noise_variance(p, lam: float = 0.0, h: float = 0.0, D: float = 0.0) -> float:
@@ -224,6 +222,15 @@ class TrackResult:
         return np.asarray(self.windows.statistic) > thr
 
 
+def check_window(window) -> float:
+    """``window`` [s] when it is a finite positive time, else an :class:`OptionError` on the window.
+    :func:`track` checks it first; a caller may check it before it reads anything."""
+    if isinstance(window, bool) or not isinstance(window, numbers.Real) or not math.isfinite(window) \
+            or not window > 0:
+        raise OptionError(f"must be a finite positive time, got {window!r}", field="window")
+    return float(window)
+
+
 @one_blas_thread
 def track(t, p, motor: Motor, *, window: float = DEFAULT_WINDOW, drift: float | None = None,
           false_alarm: float = DEFAULT_FALSE_ALARM, decimation: int | None = None,
@@ -253,14 +260,12 @@ def track(t, p, motor: Motor, *, window: float = DEFAULT_WINDOW, drift: float | 
     TrackResult
     """
     from ..diagnose.reconstruct import find_burn_window
-    from .sampling import uniform_step
 
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
-    if not window > 0:
-        raise OptionError(f"must be positive, got {window!r}", field="--window")
+    check_window(window)
     try:
-        h = uniform_step(t, rtol=0.02)
+        h, _ = uniform_step(t, rtol=0.02, require=True)
     except InputError as exc:
         raise InputError(f"track needs uniform sampling: {exc.message}", field="time") from None
     bw = find_burn_window(t, p, motor.ambient_pressure)
@@ -286,8 +291,8 @@ def track(t, p, motor: Motor, *, window: float = DEFAULT_WINDOW, drift: float | 
     n_dec = choose_decimation(lam, h, window) if decimation is None else int(decimation)
     if sel.sum() < n_dec * (window / (n_dec * h) + 2):
         raise InputError(f"the burn between {t_a:.3g} s and {t_b:.3g} s is shorter than one window "
-                         f"of {window:g} s", field="--window")
-    td, pd_ = decimate_for_inference(t[sel], p[sel], n_dec)
+                         f"of {window:g} s", field="window")
+    td, pd_ = decimate(t[sel], p[sel], n_dec)
     model = effective_throat_model(terms)
     f = DEFAULT_DRIFT * np.sqrt(window / 0.1) if drift is None else float(drift)
     res = infer_windows(td, pd_, model, window, prior_mean=[1.0], prior_cov=[[PRIOR_RELATIVE_STD ** 2]],

@@ -11,7 +11,6 @@ line in ``notes``.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from ..errors import FiringFileError
 from .tables import numeric_column, RawTable, to_si_values
@@ -185,6 +184,8 @@ def hampel_spikes(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     if x.size < HAMPEL_WINDOW:
         return np.zeros(x.size, bool), x.copy()
+    from scipy import ndimage  # here, not at import: a bad input exits before scipy loads
+
     med = ndimage.median_filter(x, size=HAMPEL_WINDOW, mode="nearest")
     dev = np.abs(x - med)
     mad = ndimage.median_filter(dev, size=HAMPEL_WINDOW, mode="nearest")
@@ -204,8 +205,9 @@ def hampel_spikes(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return out, med
 
 
-def find_spikes(x, flags, role, col, despike, notes):
-    spikes, med = hampel_spikes(x)
+def find_spikes(x, flags, role, col, despike, notes, found=None):
+    """``found``: :func:`hampel_spikes` of ``x`` when the caller has it already (not computed twice)."""
+    spikes, med = hampel_spikes(x) if found is None else found
     n = int(spikes.sum())
     if n == 0:
         return x, flags

@@ -20,7 +20,8 @@ ROLE_DIMENSION = {"time": "time", "pressure": "pressure", "thrust": "force"}
 
 #: role -> header names (normalised: lower case, ``_``/``-`` as spaces) recognised exactly
 ROLE_NAMES = {
-    "time": {"time", "t", "times", "timestamp", "time stamp", "elapsed time", "elapsed", "relative time", "time elapsed"},
+    "time": {"time", "t", "times", "timestamp", "time stamp", "elapsed time", "elapsed", "relative time", "time elapsed",
+             "datetime", "date time", "date and time", "time of day", "clock time"},
     "pressure": {
         "pressure", "p", "pc", "p c", "pch", "pchamber", "p chamber", "chamber pressure",
         "pressure chamber", "motor pressure", "combustion pressure", "chamber p", "press",
@@ -360,3 +361,45 @@ def find_columns(
         A header or override unit that does not convert to the role's dimension.
     """
     return match_columns(names, overrides, source=source)[0]
+
+
+def _unit_dimension(text: str) -> str | None:
+    """The dimension (time, pressure, force) a unit string converts to, or None."""
+    for dim in ("time", "pressure", "force"):
+        try:
+            conversion(text, dim)
+            return dim
+        except (UnitError, Exception):  # noqa: BLE001 - pint raises its own errors for non-units
+            continue
+    return None
+
+
+def units_row(names: Sequence[str], first_row: Sequence) -> list[str | None] | None:
+    """The units of a second header line (a units row under the header), or None when the first
+    data row is not one.
+
+    A units row: every cell is empty or text (no numbers), at least one cell holds a time,
+    pressure or force unit (``s``, ``psig``, ``lbf``, ``[bar]``, ``(ms)``), and every text cell is
+    such a unit or a placeholder (``-``). Returns one entry per column: its unit, or None.
+    """
+    import math
+
+    out: list[str | None] = []
+    found = False
+    for name, cell in zip(names, first_row):
+        if cell is None or (isinstance(cell, float) and math.isnan(cell)):
+            out.append(None)
+            continue
+        if not isinstance(cell, str):
+            return None
+        text = cell.strip().strip("()[]").strip()
+        if not text or text in ("-", "--"):
+            out.append(None)
+            continue
+        if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", text):
+            return None
+        if _unit_dimension(text) is None:
+            return None
+        out.append(text)
+        found = True
+    return out if found else None

@@ -5,18 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from .. import motor as m
+from ..physics.burn import quasi_steady_pressure
+from ..units import IN2, IN3, INCH, LB, MPA, PSI
 
-_PSI = 6894.757293168
-_INCH = 0.0254
 
-
-def quasi_steady_pressure(motor: m.Motor, web) -> np.ndarray:
-    """Quasi-steady chamber pressure along the web [Pa] (MODEL.md, quasi-steady limit).
+def design_quasi_steady_pressure(motor: m.Motor, web) -> np.ndarray:
+    """Quasi-steady chamber pressure of the design along the web [Pa] (docs/model.md, quasi-steady limit).
 
     .. math:: p = \\left(\\frac{a \\rho_p c^* S_b}{s_t}\\right)^{1/(1-n)}, \\quad a = a_{ref} p_{ref}^{-n}
 
-    With tabs, each tab's solution is kept where it falls in that tab's pressure range
-    (below the first range the first tab applies, above the last the last tab).
+    :func:`srbfdp.physics.burn.quasi_steady_pressure` with S_b = f(R), the initial throat
+    s_t0 and no hole (for a piecewise law: the lowest self-consistent tab's root, or the tab
+    boundary where the balance changes sign).
 
     Parameters
     ----------
@@ -25,23 +25,10 @@ def quasi_steady_pressure(motor: m.Motor, web) -> np.ndarray:
     web : array_like
         Burnt web R. [m]
     """
+    pr = motor.propellant
     R = np.asarray(web, dtype=float)
-    sb = motor.grain.burn_area(R)
-    k = motor.propellant.density * motor.propellant.cstar * sb / motor.nozzle.throat_area
-    tabs = motor.propellant.burn_rate.tabs
-    p = np.full(R.shape, np.nan)
-    for i, t in enumerate(tabs):  # loop over a few tabs
-        a = t.a_ref / t.p_ref**t.n
-        cand = (a * k) ** (1.0 / (1.0 - t.n))
-        lo = -np.inf if i == 0 else t.p_min
-        hi = np.inf if i == len(tabs) - 1 else t.p_max
-        ok = np.isnan(p) & (cand >= lo) & (cand < hi)
-        p = np.where(ok, cand, p)
-    # no consistent tab (a discontinuous law): the lower tab's edge
-    if np.any(np.isnan(p)):
-        edges = np.array([t.p_min for t in tabs[1:]])
-        p = np.where(np.isnan(p), edges[np.clip(np.searchsorted(edges, 0.0), 0, len(edges) - 1)], p)
-    return p
+    return quasi_steady_pressure(motor.grain.burn_area(R), motor.nozzle.throat_area, pr.burn_rate, pr.density,
+                                 pr.cstar)
 
 
 def burn_time_estimate(motor: m.Motor, n_points: int = 2000, cutoff: float = 0.1) -> float:
@@ -63,7 +50,7 @@ def burn_time_estimate(motor: m.Motor, n_points: int = 2000, cutoff: float = 0.1
         Fraction of the peak pressure that ends the burn. [-]
     """
     R = np.linspace(0.0, motor.grain.web_thickness, n_points)
-    p = quasi_steady_pressure(motor, R)
+    p = design_quasi_steady_pressure(motor, R)
     rb = motor.propellant.burn_rate.rate(p)
     inv = 1.0 / np.maximum(rb, 1e-12)
     t = np.concatenate(([0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(R))))
@@ -72,15 +59,15 @@ def burn_time_estimate(motor: m.Motor, n_points: int = 2000, cutoff: float = 0.1
 
 
 def _p(x):
-    return f"{x / 1e6:.3f} MPa ({x / _PSI:.0f} psi)"
+    return f"{x / MPA:.3f} MPa ({x / PSI:.0f} psi)"
 
 
 def _len(x):
-    return f"{x * 1e3:.2f} mm ({x / _INCH:.3f} in)"
+    return f"{x * 1e3:.2f} mm ({x / INCH:.3f} in)"
 
 
 def _area(x):
-    return f"{x:.5g} m2 ({x / _INCH**2:.2f} in2)"
+    return f"{x:.5g} m2 ({x / IN2:.2f} in2)"
 
 
 def describe_design(motor: m.Motor) -> str:
@@ -90,10 +77,10 @@ def describe_design(motor: m.Motor) -> str:
     L.append(f"Propellant {p.name or ''}".rstrip())
     L.append(f"  density           {p.density:.1f} kg/m3")
     for i, t in enumerate(p.burn_rate.tabs):
-        rng = "" if p.burn_rate.is_single else f"  for {t.p_min / 1e6:.3g}-{t.p_max / 1e6:.3g} MPa"
+        rng = "" if p.burn_rate.is_single else f"  for {t.p_min / MPA:.3g}-{t.p_max / MPA:.3g} MPa"
         L.append(
             f"  burn rate{'' if p.burn_rate.is_single else f' tab {i}'}       r_b = {t.a_ref * 1e3:.4g} mm/s "
-            f"({t.a_ref / _INCH:.4g} in/s) x (p / {_p(t.p_ref)})^{t.n:.4g}{rng}"
+            f"({t.a_ref / INCH:.4g} in/s) x (p / {_p(t.p_ref)})^{t.n:.4g}{rng}"
         )
     L.append(f"  c*                {p.cstar:.1f} m/s ({p.cstar / 0.3048:.0f} ft/s)")
     L.append(f"  gamma             {p.gamma:.4g}   (Gamma = {p.Gamma:.4f}, R_g T0 = {p.rgt0:.4g} J/kg)")
@@ -106,16 +93,16 @@ def describe_design(motor: m.Motor) -> str:
     L.append(
         f"  burn area S_b     {_area(gr.area[0])} at R = 0; min {gr.area.min():.5g}, max {gr.area.max():.5g} m2"
     )
-    L.append(f"  free volume V0    {gr.initial_free_volume:.5g} m3 ({gr.initial_free_volume / _INCH**3:.1f} in3)")
+    L.append(f"  free volume V0    {gr.initial_free_volume:.5g} m3 ({gr.initial_free_volume / IN3:.1f} in3)")
     mass = gr.propellant_volume * p.density
-    L.append(f"  propellant        {gr.propellant_volume:.5g} m3, {mass:.3f} kg ({mass / 0.45359237:.2f} lb)")
+    L.append(f"  propellant        {gr.propellant_volume:.5g} m3, {mass:.3f} kg ({mass / LB:.2f} lb)")
     L.append("Nozzle")
     L.append(f"  throat radius     {_len(nz.throat_radius)}   (A_t = {_area(nz.throat_area)})")
     L.append(f"  exit radius       {_len(nz.exit_radius)}   (expansion ratio {nz.exit_area / nz.throat_area:.3f})")
     L.append(f"  efficiency        {nz.efficiency:.3g}")
     ab = nz.ablation
     L.append(
-        f"  ablation          v_ref = {ab.v_ref:.3g} m/s ({ab.v_ref / _INCH:.3g} in/s) at {_p(ab.p_ref)}, beta = {ab.beta:.3g}"
+        f"  ablation          v_ref = {ab.v_ref:.3g} m/s ({ab.v_ref / INCH:.3g} in/s) at {_p(ab.p_ref)}, beta = {ab.beta:.3g}"
     )
     for role in ("metal", "insulator"):
         mat = getattr(motor.case, role)
@@ -134,10 +121,10 @@ def describe_design(motor: m.Motor) -> str:
             if s.max_radius is not None:
                 extra += f", max radius {_len(s.max_radius)}"
             L.append(f"  {s.name}: {s.geometry}, jet {s.jet_direction} (axial sign {s.axial_sign:+.0f}){extra}")
-    L.append(f"Ambient pressure    {motor.ambient_pressure:.0f} Pa ({motor.ambient_pressure / _PSI:.2f} psi)")
+    L.append(f"Ambient pressure    {motor.ambient_pressure:.0f} Pa ({motor.ambient_pressure / PSI:.2f} psi)")
     R = np.linspace(0.0, gr.web_thickness, 400)
-    pq = quasi_steady_pressure(motor, R)
-    mid = float(quasi_steady_pressure(motor, 0.5 * gr.web_thickness))
+    pq = design_quasi_steady_pressure(motor, R)
+    mid = float(design_quasi_steady_pressure(motor, 0.5 * gr.web_thickness))
     L.append("Quasi-steady estimate (initial throat, no hole)")
     L.append(f"  Kn = S_b/A_t      {gr.area[0] / nz.throat_area:.1f} at R = 0, max {gr.area.max() / nz.throat_area:.1f}")
     L.append(f"  pressure          {_p(pq[0])} at R = 0, {_p(mid)} at mid-web, max {_p(float(np.max(pq)))}")

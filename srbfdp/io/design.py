@@ -1,4 +1,4 @@
-"""Motor design files: the YAML schema (CONTRACT.md, 'Motor design') and openMotor ``.ric``.
+"""Motor design files: the YAML schema (docs/cli.md, 'Motor design') and openMotor ``.ric``.
 
 :func:`load_design` dispatches on the suffix; :func:`parse_design` turns a mapping into a
 :class:`srbfdp.motor.Motor`; :func:`save_design` writes YAML that :func:`load_design` reads back
@@ -17,7 +17,6 @@ its error messages), :mod:`.design_save` (Motor to YAML) and :mod:`.describe` (t
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -26,26 +25,8 @@ from .. import motor as m
 from ..errors import DesignError
 from ..physics.grain_base import bates_curve, bates_free_volume, finocyl_curve
 from ..physics.gas import cstar_from_thermo
-from .design_schema import GrainSpec, MaterialSpec, TabSpec, RateBase, validate_design
+from .design_schema import GrainSpec, MaterialSpec, TabSpec, RateBase, check_tabs, validate_design
 from .design_yaml import read_yaml
-
-
-def check_tabs(tabs, *, source="", field="propellant.burn_rate") -> tuple[m.BurnRateTab, ...]:
-    """Tabs sorted by p_min, checked contiguous (p_max of one = p_min of the next) and non-empty."""
-    tabs = sorted(tabs, key=lambda t: t.p_min)
-    for i, t in enumerate(tabs):
-        if not t.p_max > t.p_min:
-            raise DesignError(f"tab {i}: p_max ({t.p_max:g} Pa) must exceed p_min ({t.p_min:g} Pa)", source=source, field=field)
-    for i in range(len(tabs) - 1):
-        a, b = tabs[i].p_max, tabs[i + 1].p_min
-        if not math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-3):
-            what = "overlap" if b < a else "leave a gap"
-            raise DesignError(
-                f"tabs {i} and {i + 1} {what}: p_max {a:g} Pa vs p_min {b:g} Pa; the pressure ranges must be contiguous",
-                source=source,
-                field=field,
-            )
-    return tuple(tabs)
 
 
 def _tab(spec: RateBase, *, source, field) -> m.BurnRateTab:

@@ -1,4 +1,4 @@
-"""The YAML design schema (CONTRACT.md, 'Motor design') as pydantic models, and its error messages.
+"""The YAML design schema (docs/cli.md, 'Motor design') as pydantic models, and its error messages.
 
 Plain numbers are SI; strings with a unit (``"1000 psi"``, ``"2 in"``) are converted with
 :func:`srbfdp.units.to_si` in the dimension of the field. Unknown keys are errors that suggest
@@ -427,3 +427,21 @@ def validate_design(mapping: dict, source: str = "") -> DesignSpec:
         return DesignSpec.model_validate(mapping)
     except ValidationError as exc:
         raise _first_error(exc, source) from None
+
+
+def check_tabs(tabs, *, source="", field="propellant.burn_rate") -> tuple[m.BurnRateTab, ...]:
+    """Tabs sorted by p_min, checked contiguous (p_max of one = p_min of the next) and non-empty."""
+    tabs = sorted(tabs, key=lambda t: t.p_min)
+    for i, t in enumerate(tabs):
+        if not t.p_max > t.p_min:
+            raise DesignError(f"tab {i}: p_max ({t.p_max:g} Pa) must exceed p_min ({t.p_min:g} Pa)", source=source, field=field)
+    for i in range(len(tabs) - 1):
+        a, b = tabs[i].p_max, tabs[i + 1].p_min
+        if not math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-3):
+            what = "overlap" if b < a else "leave a gap"
+            raise DesignError(
+                f"tabs {i} and {i + 1} {what}: p_max {a:g} Pa vs p_min {b:g} Pa; the pressure ranges must be contiguous",
+                source=source,
+                field=field,
+            )
+    return tuple(tabs)

@@ -22,7 +22,6 @@ import os
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..errors import FiringFileError, OptionError
 from ..results import Firing
@@ -136,6 +135,7 @@ def read_firing(
     thrust_path=None,
     despike: bool = False,
     sheet: str | int | None = None,
+    rate: float | None = None,
 ) -> Firing:
     """Read a firing (CSV or Parquet) into SI arrays.
 
@@ -162,6 +162,8 @@ def read_firing(
         Replace isolated spikes (Hampel filter) by the rolling median and flag them.
     sheet : str or int, optional
         The sheet of a workbook, by name or 0-based index; default the first.
+    rate : float, optional
+        Sampling rate of a file with no time column [Hz]: time is ``t_i = i / rate``.
 
     Returns
     -------
@@ -177,15 +179,16 @@ def read_firing(
     if not (isinstance(ambient_pressure, (int, float)) and math.isfinite(ambient_pressure)
             and ambient_pressure >= 0):
         raise OptionError(
-            f"ambient pressure must be a finite number >= 0 Pa, got {ambient_pressure!r}",
-            field="--ambient-pressure",
+            f"must be a finite number >= 0 Pa, got {ambient_pressure!r}",
+            field="ambient pressure",
         )
     overrides = {
         "time_col": time_col, "pressure_col": pressure_col, "thrust_col": thrust_col,
         "time_unit": time_unit, "pressure_unit": pressure_unit, "thrust_unit": thrust_unit,
     }
     notes: list[str] = []
-    table, tnotes = read_any_table(path, sheet=sheet)
+    pick_over = {k: v for k, v in overrides.items() if k.endswith("_col") and not (thrust_path and k == "thrust_col")}
+    table, tnotes = read_any_table(path, sheet=sheet, columns=_projection(pick_over))
     notes += tnotes
     if len(table.frame) < MIN_SAMPLES:
         raise FiringFileError(
@@ -197,17 +200,23 @@ def read_firing(
     if thrust_path is not None:
         main_over.pop("thrust_col")
         main_over.pop("thrust_unit")
-    mapping, cnotes = match_columns(table.frame.columns, main_over, source=src, roles=main_roles,
-                                    frame=table.frame)
+    if rate is not None:
+        main_roles = tuple(r for r in main_roles if r != "time")
+    mapping, cnotes = match_columns(table.names, main_over, source=src, roles=main_roles,
+                                    frame=table.frame, required=("pressure",) if rate is not None else ("time", "pressure"))
     notes += cnotes
 
-    tcol, tunit = mapping["time"]
-    t, rows, tunit = clean_time(table, tcol, tunit, notes)
+    if rate is not None:
+        t, rows, tcol, tunit = _time_from_rate(rate, len(table.frame), notes)
+    else:
+        tcol, tunit = mapping["time"]
+        t, rows, tunit = clean_time(table, tcol, tunit, notes)
     columns = {"time": tcol}
     units = {"time": _unit_notes("time", tcol, tunit, notes)}
 
     pcol, punit = mapping["pressure"]
     praw, _ = numeric_column(table, pcol)
+    dropouts = {"pressure": int(np.count_nonzero(~np.isfinite(praw[rows])))}
     p = to_si_values(praw, punit, "pressure")
     columns["pressure"] = pcol
     units["pressure"] = _unit_notes("pressure", pcol, punit, notes)
@@ -217,7 +226,9 @@ def read_firing(
         why = f"unit {punit!r}" if header_gauge else "--pressure-gauge"
         notes.append(f"pressure: gauge readings ({why}); added ambient {ambient_pressure:g} Pa")
     p, flags = clean_channel(table, pcol, p, t, rows, "pressure", notes)
-    p, flags = find_spikes(p, flags, "pressure", pcol, despike, notes)
+    hampel = hampel_spikes(p)
+    spikes = {"pressure": int(hampel[0].sum())}
+    p, flags = find_spikes(p, flags, "pressure", pcol, despike, notes, found=hampel)
     _check_magnitude(p, "pressure", pcol, punit, overrides, src)
 
     f = None
@@ -231,11 +242,14 @@ def read_firing(
     elif "thrust" in mapping:
         fcol, funit = mapping["thrust"]
         fraw, _ = numeric_column(table, fcol)
+        dropouts["thrust"] = int(np.count_nonzero(~np.isfinite(fraw[rows])))
         f = to_si_values(fraw, funit, "thrust")
         columns["thrust"] = fcol
         units["thrust"] = _unit_notes("thrust", fcol, funit, notes)
         f, fflags = clean_channel(table, fcol, f, t, rows, "thrust", notes)
-        f, fflags = find_spikes(f, fflags, "thrust", fcol, despike, notes)
+        hampel = hampel_spikes(f)
+        spikes["thrust"] = int(hampel[0].sum())
+        f, fflags = find_spikes(f, fflags, "thrust", fcol, despike, notes, found=hampel)
         _check_magnitude(f, "thrust", fcol, funit, overrides, src)
         flags = flags | fflags
     else:
@@ -252,6 +266,8 @@ def read_firing(
             f"pressure goes below zero (min {p.min():.4g} Pa): if the transducer reads gauge "
             "pressure, pass --pressure-gauge"
         )
+    t, p, f, flags, quality = apply_quality(t, p, f, flags, columns, ambient_pressure, spikes, dropouts,
+                                            notes, src)
     step = np.median(np.diff(t))
     notes.insert(0, f"{t.size} samples from {t[0]:.6g} s to {t[-1]:.6g} s, median step {step * 1e3:.4g} ms")
     return Firing(
@@ -263,16 +279,106 @@ def read_firing(
         units=units,
         flags=flags if flags.any() else None,
         notes=tuple(notes),
+        quality=quality,
     )
+
+
+def _time_from_rate(rate, n: int, notes: list[str]):
+    """Time of a file with no time column: ``t_i = i / rate`` [s]."""
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+        raise OptionError(f"the sampling rate must be a finite number > 0 Hz, got {rate!r}", field="--rate")
+    notes.append(f"time: built from --rate {rate:g} Hz (t = i / rate); no time column read")
+    return np.arange(n, dtype=np.float64) / float(rate), np.arange(n), "(--rate)", "s"
+
+
+def apply_quality(t, p, f, flags, columns, ambient, spikes, dropouts, notes, src):
+    """Channel health (:mod:`.quality`) and what the reader does about it: a dead thrust channel
+    becomes not measured, a dead pressure channel is an error, a held pressure is resampled onto
+    its change points (the samples the logger really took)."""
+    from .quality import assess, resample_on_changes
+
+    q = assess(t, p, f, columns=columns, ambient=ambient, spikes=spikes, dropouts=dropouts)
+    pq, fq = q.channel("pressure"), q.channel("thrust")
+    if pq.status == "dead":
+        raise FiringFileError(
+            f"the pressure channel reads {p[0]:g} Pa throughout the record: a dead transducer; "
+            "nothing to analyse (pick another column with --pressure-col)",
+            source=src, field=columns.get("pressure"),
+        )
+    if fq is not None and fq.status == "dead":
+        unit = "N"
+        notes.append(
+            f"thrust channel {columns.get('thrust')!r} reads {f[len(f) // 2]:g} {unit} throughout the burn: "
+            "treated as not measured (pressure only, no impulse)"
+        )
+        f = None
+    t, p, f, flags = _trim_idle(t, p, f, flags, q, notes)
+    if pq.status == "held" or (pq.status == "drifting" and pq.held_ratio < _held_ratio()):
+        tn, pn, fn, idx = resample_on_changes(t, p, f)
+        if tn.size >= MIN_SAMPLES:
+            notes.append(
+                f"pressure: held values ({pq.effective_rate_hz:.4g} changes/s against {pq.row_rate_hz:.4g} rows/s): "
+                f"resampled onto its {tn.size} change points, the samples the logger took"
+            )
+            t, p, f, flags = tn, pn, fn, flags[idx]
+    return t, p, f, flags, q
+
+
+#: idle data kept on each side of the burn, in burn durations [-]: enough rest level to see
+#: ignition and the tail-off, so minutes of a logger's idle data do not widen the analysis
+#: windows (they scale with the record's span)
+IDLE_MARGIN_BURNS = 1.0
+#: only a record longer than this many burn durations is trimmed [-]: a file cut around its burn
+#: is read as it is
+IDLE_TRIM_BURNS = 5.0
+
+
+def _trim_idle(t, p, f, flags, q, notes):
+    """Cut idle data longer than ``IDLE_MARGIN_BURNS`` burn durations before and after the burn."""
+    if q.burn_s is None:
+        return t, p, f, flags
+    b0, b1 = q.burn_s
+    margin = IDLE_MARGIN_BURNS * max(b1 - b0, 0.0)
+    keep = (t >= b0 - margin) & (t <= b1 + margin)
+    if t[-1] - t[0] <= IDLE_TRIM_BURNS * (b1 - b0) or keep.all() or keep.sum() < MIN_SAMPLES:
+        return t, p, f, flags
+    notes.append(
+        f"idle data: kept {t[keep][0]:.6g}..{t[keep][-1]:.6g} s around the burn ({b0:.6g}..{b1:.6g} s) of the "
+        f"{t[0]:.6g}..{t[-1]:.6g} s record ({int((~keep).sum())} idle samples cut; the zero offset was measured first)"
+    )
+    return t[keep], p[keep], None if f is None else f[keep], flags[keep]
+
+
+def _held_ratio() -> float:
+    from .quality import HELD_RATIO
+
+    return HELD_RATIO
+
+
+def _projection(overrides, roles=("time", "pressure", "thrust")):
+    """Column projection for the readers: the columns the detection picks from the header names
+    alone (:func:`.columns.match_columns`), or None (read all) when it cannot pick from the names
+    alone (equal candidates, whose values decide, or an error the full table will name)."""
+    from ..errors import SrbfdpError
+
+    def pick(names):
+        try:
+            mapping, _ = match_columns(names, overrides, roles=roles, required=())
+        except SrbfdpError:
+            return None
+        return [col for col, _ in mapping.values()]
+
+    return pick
 
 
 def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
     src = str(thrust_path)
-    table, tnotes = read_any_table(thrust_path, what="thrust file")
-    sub_table_notes = list(tnotes)
     over = {k: overrides[k] for k in ("time_col", "time_unit", "thrust_col", "thrust_unit")}
+    table, tnotes = read_any_table(thrust_path, what="thrust file", columns=_projection(
+        {k: over[k] for k in ("time_col", "thrust_col")}, roles=("time", "thrust")))
+    sub_table_notes = list(tnotes)
     mapping, cnotes = match_columns(
-        table.frame.columns, over, source=src, roles=("time", "thrust"), required=("time", "thrust"),
+        table.names, over, source=src, roles=("time", "thrust"), required=("time", "thrust"),
         frame=table.frame,
     )
     sub: list[str] = sub_table_notes + list(cnotes)
@@ -325,6 +431,8 @@ def write_firing(firing: Firing, path, *, suffix: str | None = None) -> None:
             "pressure_Pa": np.asarray(firing.pressure, np.float64)}
     if firing.thrust is not None:
         data["thrust_N"] = np.asarray(firing.thrust, np.float64)
+    import pandas as pd
+
     frame = pd.DataFrame(data)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:

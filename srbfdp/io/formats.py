@@ -79,8 +79,9 @@ def _suffix(path: Path) -> tuple[str, str]:
     return (s[-1] if s else ""), (s[-2] if len(s) > 1 else "")
 
 
-def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[RawTable, list[str]]:
-    """The table of a firing file of any supported format, and notes on how it was read.
+def _read_any_table(path, what: str = "firing file", *, sheet=None, columns=None) -> tuple[RawTable, list[str]]:
+    """The table of a firing file of any supported format, and notes on how it was read
+    (:func:`read_any_table` then folds a units row into the header).
 
     Parameters
     ----------
@@ -90,6 +91,9 @@ def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[RawT
         other suffixes are read by what their bytes look like.
     sheet : str or int, optional
         Workbook sheet by name or 0-based index; default the first.
+    columns : callable, optional
+        Column projection for CSV and Parquet (see :func:`.tables.read_table`): takes the file's
+        column names, returns those to read (None: all).
 
     Raises
     ------
@@ -114,7 +118,7 @@ def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[RawT
             )
         if kind != expected:
             raise _mismatch(src, f"'{last}'", kind)
-        return _read_compressed(path, src, what, expected, before)
+        return _read_compressed(path, src, what, expected, before, columns)
     if last in EXCEL_SUFFIXES:
         if kind != "zip":
             if kind == "binary":
@@ -125,22 +129,23 @@ def read_any_table(path, what: str = "firing file", *, sheet=None) -> tuple[RawT
     if last in PARQUET_SUFFIXES:
         if kind not in ("parquet", "binary"):
             raise _mismatch(src, f"'{last}'", kind)
-        return read_table(path, what), []
+        return read_table(path, what, columns=columns), []
     if last in CSV_SUFFIXES:
         if kind not in ("text", "binary"):
             raise _mismatch(src, f"'{last}'", kind)
-        return read_table(path, what), []
+        return read_table(path, what, columns=columns), []
     # another suffix (or none): go by the bytes
     if kind in ("gzip", "bzip2", "xz"):
-        return _read_compressed(path, src, what, kind, "")
+        return _read_compressed(path, src, what, kind, "", columns)
     if kind == "zip":
         return _read_excel(path, src, sheet)
     if kind == "ole":
         raise _mismatch(src, f"'{last or '(no suffix)'}'", kind)
-    return read_table(path, what), []
+    return read_table(path, what, columns=columns), []
 
 
-def _read_compressed(path: Path, src: str, what: str, kind: str, inner: str) -> tuple[RawTable, list[str]]:
+def _read_compressed(path: Path, src: str, what: str, kind: str, inner: str,
+                     columns=None) -> tuple[RawTable, list[str]]:
     opener = {v[0]: v[1] for v in _COMPRESSED.values()}[kind]
     inner_suffix = inner if inner in CSV_SUFFIXES | PARQUET_SUFFIXES else ".csv"
     with tempfile.TemporaryDirectory(prefix="srbfdp-") as tmp:
@@ -161,7 +166,7 @@ def _read_compressed(path: Path, src: str, what: str, kind: str, inner: str) -> 
             msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise FiringFileError(f"not a readable {kind} file ({msg}); it may be truncated", source=src) from None
         try:
-            table = read_table(out, what)
+            table = read_table(out, what, columns=columns)
         except SrbfdpError as exc:
             raise type(exc)(exc.message.replace(str(out), src), source=src, field=exc.field) from None
     table.source = src
@@ -223,3 +228,36 @@ def _read_excel(path: Path, src: str, sheet) -> tuple[RawTable, list[str]]:
     if len(names) > 1:
         note += f" ({'the first ' if sheet is None else ''}of {len(names)}: {names}; the others are not read)"
     return RawTable(frame, src, first_line=None), [note]
+
+
+def read_any_table(path, what: str = "firing file", *, sheet=None, columns=None) -> tuple[RawTable, list[str]]:
+    """The table of a firing file of any supported format (:func:`_read_any_table`, same
+    parameters and errors), with a units row under the header (``Time, PT, LC`` then
+    ``s, psig, lbf``: :func:`.columns.units_row`) folded into the header names (``PT (psig)``)
+    and dropped from the data; a header that names its own unit keeps it."""
+    table, notes = _read_any_table(path, what, sheet=sheet, columns=columns)
+    frame = table.frame
+    if len(frame) < 2:
+        return table, notes
+    from .columns import split_header, units_row
+
+    names = [str(c) for c in frame.columns]
+    units = units_row(names, list(frame.iloc[0]))
+    if units is None:
+        return table, notes
+    import pandas as pd
+
+    rename = {n: f"{n} ({u})" for n, u in zip(names, units) if u is not None and split_header(n)[1] is None}
+    body = frame.iloc[1:].reset_index(drop=True).rename(columns=rename)
+    for c in body.columns:
+        if body[c].dtype == object:
+            try:
+                body[c] = pd.to_numeric(body[c])
+            except (ValueError, TypeError):  # text cells: the reader names the row later
+                pass
+    first = None if table.first_line is None else table.first_line + 1
+    in_file = getattr(table, "names_in_file", None)
+    extra = {} if in_file is None else {"names_in_file": [rename.get(n, n) for n in in_file]}
+    shown = ", ".join(f"{n!r} in {u}" for n, u in zip(names, units) if u is not None)
+    return (RawTable(body, table.source, first_line=first, **extra),
+            notes + [f"units row under the header: {shown}"])

@@ -13,6 +13,8 @@ import os
 import stat as _stat
 from pathlib import Path
 
+from ..errors import MAX_REPR_CHARS  # noqa: F401  (listed with the limits below: error messages)
+
 MiB = 1 << 20
 GiB = 1 << 30
 
@@ -75,8 +77,8 @@ PREDICT_MEMORY_BUDGET = 2 * GiB
 FORECAST_ARRAYS = 6
 
 # ---- error messages -------------------------------------------------------------------------------
-#: Characters of an offending value that an error message shows.
-MAX_REPR_CHARS = 80
+# MAX_REPR_CHARS (imported above): characters of an offending value that an error message shows;
+# defined beside srbfdp.errors.short_repr, at the bottom layer, which may import nothing above it.
 
 
 def describe_bytes(n: float) -> str:
@@ -170,6 +172,6 @@ def check_forecast_budget(samples: int, span_s: float, step_s: float, *, field: 
         raise error(
             f"{samples} samples over {span_s:g} s ({points} forecast points of {step_s:g} s) need about "
             f"{describe_bytes(need)}, more than the budget of {describe_bytes(PREDICT_MEMORY_BUDGET)}; "
-            "use fewer --samples or a shorter horizon",
+            "use fewer samples or a shorter horizon",
             field=field,
         )

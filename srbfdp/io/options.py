@@ -53,7 +53,9 @@ def load_analysis_options(path: str | Path) -> dict[str, Any]:
         if key not in _TOP:
             _unknown(str(key), _TOP, source, "")
         if key == "method":
-            if value not in ("dynamic", "quasi-steady"):
+            from ..diagnose.analysis import METHODS
+
+            if value not in METHODS:
                 raise OptionError(f"must be dynamic or quasi-steady, got {short_repr(value)}", source=source, field="method")
             out["method"] = value
         elif key == "storage_coefficient":

@@ -54,7 +54,7 @@ from ..physics.grain_base import MAP_DIM_DEFAULT, bates_burn_area, bates_curve, 
 from ..physics.grain_ports import c_grain_curve, d_grain_curve, moon_burner_curve, star_curve, x_core_curve
 from .design_yaml import DesignLoader, read_yaml
 from ..physics.gas import cstar_from_thermo
-from .design import check_tabs
+from .design_schema import check_tabs
 
 _GENERIC_STEMS = {"motor", "flight", "design", "ric"}
 

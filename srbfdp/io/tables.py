@@ -12,11 +12,14 @@ import csv
 import io
 import re
 import warnings
+from typing import TYPE_CHECKING
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # pandas is imported where a frame is built (start-up time)
+    import pandas as pd
 
 from ..errors import FiringFileError
 from .limits import MAX_COLUMNS, MAX_HEADER_BYTES, check_regular_file, describe_bytes
@@ -34,6 +37,14 @@ class RawTable:
     frame: pd.DataFrame
     source: str
     first_line: int | None  # file line of the first data row (CSV), None for Parquet
+    #: every column name of the file (stripped) when ``frame`` holds only the columns picked to be
+    #: read (column projection); None: ``frame`` holds them all
+    names_in_file: list[str] | None = None
+
+    @property
+    def names(self) -> list[str]:
+        """The column names of the file, read or not."""
+        return list(self.names_in_file) if self.names_in_file is not None else [str(c) for c in self.frame.columns]
 
     def where(self, row: int) -> str:
         """Human-readable location of 0-based data row ``row``."""
@@ -130,8 +141,81 @@ def _check_header_width(path: Path, src: str, skip: int, sep: str, encoding: str
         )
 
 
-def _read_csv(path: Path, src: str) -> RawTable:
+def _pick(names: list[str], columns) -> list[str] | None:
+    """The names ``columns(names)`` picks to read, in file order; None: read them all."""
+    if columns is None or len(set(names)) != len(names):
+        return None
+    want = columns(list(names))
+    if want is None:
+        return None
+    want = set(want)
+    picked = [n for n in names if n in want]
+    return picked if len(picked) < len(names) else None
+
+
+def _header_names(path: Path, opts: dict) -> list[str] | None:
+    """The header line's names (unstripped) by the csv module, or None when it does not parse."""
+    try:
+        with open(path, encoding=opts["encoding"], errors="replace", newline="") as fh:
+            for _ in range(opts["skiprows"]):
+                fh.readline()
+            line = fh.readline(MAX_HEADER_BYTES)
+        return next(csv.reader(io.StringIO(line.rstrip("\r\n")), delimiter=opts["sep"]), None)
+    except (OSError, csv.Error, UnicodeError):
+        return None
+
+
+def _read_csv_arrow(path: Path, src: str, opts: dict, columns) -> RawTable | None:
+    """The table by pyarrow's multi-threaded CSV reader, only the picked columns parsed; None when
+    the file is anything but a plain table of numbers (another separator or decimal comma, a repeated
+    or unparsable header, text, dates or booleans in a column read, rows of the wrong width): the
+    pandas reader then reads it and says what is wrong, naming the row and the column."""
+    if opts["sep"] not in (",", "\t", ";") or opts["decimal"] != "." or opts["encoding"] != "utf-8-sig":
+        return None
+    raw = _header_names(path, opts)
+    if not raw:
+        return None
+    names = [n.strip() for n in raw]
+    if len(set(names)) != len(names) or len(set(raw)) != len(raw):
+        return None
+    picked = _pick(names, columns)
+    read = raw if picked is None else [raw[names.index(n)] for n in picked]
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        # float64 throughout: a column of integers for its first block and decimals later (a load
+        # cell writing "0" before ignition) is one type; text or dates fail here, and pandas reads
+        table = pacsv.read_csv(
+            path,
+            read_options=pacsv.ReadOptions(skip_rows=opts["skiprows"], use_threads=True),
+            parse_options=pacsv.ParseOptions(delimiter=opts["sep"]),
+            convert_options=pacsv.ConvertOptions(
+                include_columns=None if picked is None else read,
+                column_types={n: pa.float64() for n in read},
+                strings_can_be_null=True,
+            ),
+        )
+        if [c.strip() for c in table.column_names] != (picked or names):
+            return None
+        for field in table.schema:
+            if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)
+                    or pa.types.is_null(field.type)):
+                return None
+        frame = table.to_pandas(split_blocks=True, self_destruct=True)
+    except Exception:  # ArrowInvalid for ragged rows, bad UTF-8, ...: the pandas path says why
+        return None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    return RawTable(frame, src, first_line=opts["skiprows"] + 2, names_in_file=None if picked is None else names)
+
+
+def _read_csv(path: Path, src: str, columns=None) -> RawTable:
     opts = _sniff_csv(path, src)
+    fast = _read_csv_arrow(path, src, opts, columns)
+    if fast is not None:
+        return fast
+    import pandas as pd
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", pd.errors.DtypeWarning)  # mixed columns are checked below
@@ -168,11 +252,53 @@ def _parquet_width(path: Path) -> int | None:
         return None
 
 
-def _read_parquet(path: Path, src: str) -> RawTable:
+def _parquet_projected(path: Path, src: str, columns) -> RawTable | None:
+    """Only the picked columns of a Parquet file, by pyarrow (the others are never decoded); None
+    when no projection is asked, the footer does not read, names repeat or a column holds text
+    (pandas then reads the whole file and says what is wrong)."""
+    if columns is None:
+        return None
+    try:
+        import pyarrow.parquet as pq
+
+        schema = pq.read_schema(path)
+        meta = schema.pandas_metadata or {}
+        index = {c for c in meta.get("index_columns", []) if isinstance(c, str)}
+        raw = [n for n in schema.names if n not in index]
+        import pyarrow as pa
+
+        if any(pa.types.is_string(f.type) or pa.types.is_large_string(f.type) for f in schema):
+            return None  # text columns (a units row under the header?): the whole table is read
+    except Exception:  # not readable: pd.read_parquet says why
+        return None
+    names = [str(n).strip() for n in raw]
+    if len(set(raw)) != len(raw) or len(set(names)) != len(names):
+        return None
+    picked = _pick(names, columns) or names  # all of them: still by pyarrow directly, no pandas pass
+    try:
+        table = pq.read_table(path, columns=[raw[names.index(n)] for n in picked], use_pandas_metadata=False)
+        frame = table.to_pandas(split_blocks=True, self_destruct=True)
+    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FiringFileError(
+            f"not a readable Parquet file ({msg}); it may be truncated or not Parquet at all",
+            source=src,
+        ) from None
+    frame = frame.reset_index(drop=True)
+    frame.columns = [str(c).strip() for c in frame.columns]
+    return RawTable(frame, src, first_line=None, names_in_file=names)
+
+
+def _read_parquet(path: Path, src: str, columns=None) -> RawTable:
     width = _parquet_width(path)
     if width is not None and width > MAX_COLUMNS:
         raise FiringFileError(f"the file has {width} columns, more than the limit of {MAX_COLUMNS}; "
                               "is it a firing file (time, pressure, thrust columns)?", source=src)
+    projected = _parquet_projected(path, src, columns)
+    if projected is not None:
+        return projected
+    import pandas as pd
+
     try:
         frame = pd.read_parquet(path)
     except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
@@ -186,14 +312,21 @@ def _read_parquet(path: Path, src: str) -> RawTable:
     return RawTable(frame, src, first_line=None)
 
 
-def read_table(path, what: str = "firing file") -> RawTable:
+def read_table(path, what: str = "firing file", *, columns=None) -> RawTable:
+    """The table of a CSV or Parquet firing file.
+
+    ``columns``, optional, is a callable that takes the file's column names (stripped) and returns
+    the names to read, or None for all: the others are never parsed (``RawTable.names`` still lists
+    them all). A plain CSV of numbers is read by pyarrow's multi-threaded reader, anything else
+    (semicolons with decimal commas, whitespace, text cells) by pandas.
+    """
     path = Path(path)
     src = str(path)
     st = check_regular_file(path, FiringFileError, what=what)  # missing, a folder, a device or a FIFO
     if st.st_size == 0:
         raise FiringFileError("the file is empty; expected a header line and data rows", source=src)
-    table = _read_parquet(path, src) if _kind(path) == "parquet" else _read_csv(path, src)
-    names = list(table.frame.columns)
+    table = _read_parquet(path, src, columns) if _kind(path) == "parquet" else _read_csv(path, src, columns)
+    names = table.names
     if names and all(NUMBER_PATTERN.match(re.sub(r"\.\d+$", "", n)) for n in names):
         raise FiringFileError(
             f"the first line holds numbers ({', '.join(names[:3])}), not column names; add a "
@@ -209,6 +342,8 @@ def read_table(path, what: str = "firing file") -> RawTable:
 
 def numeric_column(table: RawTable, col: str, *, time: bool = False) -> tuple[np.ndarray, str | None]:
     """Column as float64 (NaN where empty); text cells are an error naming the row."""
+    import pandas as pd
+
     s = table.frame[col]
     if isinstance(s, pd.DataFrame):  # duplicate header
         s = s.iloc[:, 0]
@@ -225,6 +360,10 @@ def numeric_column(table: RawTable, col: str, *, time: bool = False) -> tuple[np
         )
     if pd.api.types.is_numeric_dtype(s):
         return s.to_numpy(dtype=np.float64, na_value=np.nan), None
+    if time:
+        clock = _clock_seconds(s)
+        if clock is not None:
+            return clock, "datetime (seconds from the first sample)"
     coerced = pd.to_numeric(s, errors="coerce")
     bad = coerced.isna().to_numpy() & s.notna().to_numpy()
     if bad.any():
@@ -244,3 +383,28 @@ def to_si_values(raw: np.ndarray, unit: str | None, role: str) -> np.ndarray:
         return raw
     scale, offset = conversion(unit, ROLE_DIMENSION[role])
     return raw * scale + offset if offset else raw * scale
+
+
+#: an ISO date-time or time of day: ``2025-01-18 19:33:06.564``, ``2025-01-18T19:33:06``, ``19:33:06.564``
+_CLOCK = re.compile(r"^\s*(\d{4}-\d{2}-\d{2}[ T])?\d{1,2}:\d{2}(:\d{2}([.,]\d+)?)?\s*$")
+
+
+def _clock_seconds(s: pd.Series) -> np.ndarray | None:
+    """Seconds from the first sample of a column of ISO date-times or times of day (vectorised
+    ``pandas.to_datetime``); None when the column is not such text. A time of day without a date
+    that runs past midnight is counted on into the next day."""
+    import pandas as pd
+
+    text = s.dropna().astype(str)
+    if text.empty or not text.head(20).str.match(_CLOCK).all():
+        return None
+    dated = bool(text.head(1).str.match(r"^\s*\d{4}-").all())
+    vals = s.astype(str).str.strip().str.replace(",", ".", regex=False)
+    if not dated:
+        vals = "1970-01-01 " + vals
+    stamp = pd.to_datetime(vals.where(s.notna()), errors="coerce", format="ISO8601")
+    secs = (stamp - stamp.dropna().iloc[0]).dt.total_seconds().to_numpy(dtype=np.float64, na_value=np.nan)
+    if not dated:  # a clock that wraps at midnight: add a day at each backward jump of over 12 h
+        jump = np.diff(secs, prepend=secs[0]) < -43200.0
+        secs = secs + 86400.0 * np.cumsum(jump)
+    return secs

@@ -1,12 +1,12 @@
-"""The low-dimensional performance model (LDPM) as a forward simulator (MODEL.md Eq. 9, 11).
+"""The low-dimensional performance model (LDPM) as a forward simulator (docs/model.md Eq. 9, 11).
 
 State ``y = [rho, p, R, V, r_t, R_h, theta, m_out]``:
 
 - ``rho`` gas density [kg/m3], ``p`` chamber pressure [Pa] (Eq. 9, mass and energy);
 - ``R`` web burned [m], ``V`` free volume [m3] (dR/dt = r_b, dV/dt = S_b r_b);
-- ``r_t`` nozzle throat radius [m] (ablation, Eq. 9 last line);
+- ``r_t`` nozzle throat radius [m] (Eq. 9, throat ablation);
 - ``R_h`` case-breach hole radius [m] and ``theta`` the wall-heating variable
-  ``(T_s - T_m0) sqrt(t - t0)`` [K s^0.5] of Eq. 28 (MODEL.md 'Hole growth');
+  ``(T_s - T_m0) sqrt(t - t0)`` [K s^0.5] of Eq. 28 (docs/model.md 'Hole growth');
 - ``m_out`` gas expelled so far [kg] (bookkeeping for the mass balance).
 
 The model is stiff against a 10 s burn (the chamber relaxes in milliseconds), so the
@@ -17,7 +17,7 @@ integrated with the stochastic Heun (midpoint) scheme at a step well below the c
 
 Two additions to the paper, both stated here: the nozzle and hole flows use the isentropic
 orifice law when the chamber falls below the critical pressure ratio (the chamber then blows
-down to ambient instead of below it), and the energy equation is MODEL.md's corrected form.
+down to ambient instead of below it), and the energy equation is docs/model.md's corrected form.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ IRHO, IP, IR, IV, IRT, IRH, ITH, IMO = range(8)
 
 @dataclass(frozen=True)
 class FaultSpec:
-    """A case breach to simulate (CONTRACT.md ``simulate --fault``).
+    """A case breach to simulate (docs/cli.md, 'simulate').
 
     After ``onset`` the hole has ``initial_radius``; after the further ``delay`` its radius grows at
     ``erosion_rate * (p/p_ref)^erosion_exponent`` (p_ref: the burn-rate reference pressure).
@@ -155,14 +155,14 @@ class _Rhs:
             if needs_heat:
                 if metal is None:
                     raise OptionError(
-                        "the heat-transfer growth law needs the design's case.metal; give --delay and"
-                        " --erosion-rate or add case.metal to the design",
-                        field="--fault",
+                        "the heat-transfer growth law needs the design's case.metal; give the heating delay"
+                        " and the erosion rate, or add case.metal to the design",
+                        field="fault",
                     )
                 if pr.flame_temperature is None:
                     raise OptionError(
                         "the heat-transfer growth law needs propellant.flame_temperature in the design",
-                        field="--fault",
+                        field="fault",
                     )
             self.metal = metal
 
@@ -190,7 +190,7 @@ class _Rhs:
         return float(hole_geom.hole_area(self.fault.site, r_h))
 
     def wall_flux(self, p: float, t_wall: float, r_h: float) -> float:
-        """Q = Q_c + Q_R into the hole wall [W/m2] (MODEL.md, Eq. 30-34)."""
+        """Q = Q_c + Q_R into the hole wall [W/m2] (docs/model.md, Eq. 29-32)."""
         from ..physics import heat
 
         pr = self.m.propellant
@@ -234,7 +234,7 @@ class _Rhs:
         mdot = self.phi(p) * (s_t + s_h) * math.sqrt(p * rho)
         gen = sb * rb
         drho = ((self.rho_p - rho) * gen - mdot) / V  # Eq. 9, mass
-        dp = (g * (self.rho_p * self.rgt0 - p) * gen - g * (p / rho) * mdot) / V  # Eq. 9, energy (MODEL.md form)
+        dp = (g * (self.rho_p * self.rgt0 - p) * gen - g * (p / rho) * mdot) / V  # Eq. 9, energy (docs/model.md form)
         drt = self.vn * (p / self.pn_ref) ** (1.0 - self.beta) * (rt / self.rt0) ** (-self.beta) if self.vn else 0.0
         drh = 0.0
         dth = 0.0
@@ -262,7 +262,7 @@ def _initial_state(motor: Motor) -> np.ndarray:
 
 
 def chamber_time_constant(motor: Motor, pressure: float | None = None) -> float:
-    """Emptying time tau0 = V / (Gamma s_et sqrt(R_g T0)) [s] (MODEL.md, LDPM)."""
+    """Emptying time tau0 = V / (Gamma s_et sqrt(R_g T0)) [s] (docs/model.md, LDPM)."""
     pr = motor.propellant
     return motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * math.sqrt(pr.rgt0))
 
@@ -310,7 +310,7 @@ def simulate(
         Seed of the process-noise generator.
     """
     if rate <= 0:
-        raise OptionError("must be positive", field="--rate")
+        raise OptionError("must be positive", field="sampling rate")
     if duration is None:
         # a breach lowers the pressure and so lengthens the burn: find the burnout with a coarse
         # deterministic pass, then cover it and the tail-off
@@ -318,9 +318,9 @@ def simulate(
         burnout = probe.burnout_s if probe.burnout_s is not None else probe.time[-1]
         duration = 1.12 * burnout + 0.2
     if duration <= 0:
-        raise OptionError("must be positive", field="--duration")
+        raise OptionError("must be positive", field="duration")
     if fault is not None and not (0.0 <= fault.onset < duration):
-        raise OptionError(f"onset {fault.onset} s is outside the simulated span 0-{duration:g} s", field="--onset")
+        raise OptionError(f"onset {fault.onset} s is outside the simulated span 0-{duration:g} s", field="onset")
     t_out = np.arange(0.0, duration + 0.5 / rate, 1.0 / rate)
     t_out = t_out[t_out <= duration + 1e-12]
     rhs = _Rhs(motor, fault)
@@ -535,7 +535,7 @@ def _assemble(motor, rhs, t, y, events, fault, solver) -> SimulationResult:
 
 
 def thrust_components(motor: Motor, pressure, throat_area, hole_area, site: FaultSite | None):
-    """Nozzle thrust, hole thrust and the load-cell thrust [N] (MODEL.md 'thrust'; Algorithm B step 7).
+    """Nozzle thrust, hole thrust and the load-cell thrust [N] (docs/model.md 'thrust'; Algorithm B step 7).
 
     F_N = eta C_F(eps = A_e/s_t) p s_t with the ablating throat; F_h = C_F(eps = 1) p s_h, a sonic
     hole whose exit is the metal hole itself; the load cell reads F_N + sign * F_h with the sign of

@@ -2,7 +2,7 @@
 
 In the quasi-adiabatic limit the chamber follows the geometry, so the LDPM reduces to the
 integral forms of Eq. 17 that are solved by iteration instead of integrating the stiff ODEs
-(MODEL.md, 'Algorithms A and B'):
+(docs/model.md, 'Algorithms A and B'):
 
     p(t)   = p_N(t) [ S_b(t) s_tN(t) / (S_bN(t) s_et(t)) ]^(1/(1-n))             (Eq. 17)
     R(t)   = integral a p^n dt,   S_b(t) = f(R(t))                               (Eq. 21)
@@ -50,7 +50,7 @@ def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
         pr = motor.propellant
         if metal is None or pr.flame_temperature is None:
             raise OptionError("the heat-transfer growth law needs case.metal and propellant.flame_temperature",
-                              field="--fault")
+                              field="fault")
         # theta = (T_s - T_m0) sqrt(t - t0); dtheta/dt = Q(T_s)/(2 sqrt(C rho k)) (Eq. 28, theta form)
         dt_since = np.maximum(t - fault.onset, 1e-9)
         theta = np.zeros_like(t)

@@ -1,4 +1,4 @@
-"""Throat and insulator-hole ablation (MODEL.md, LDPM, Eq. 9 and 11; integral form Eq. 21)."""
+"""Throat and insulator-hole ablation (docs/model.md, LDPM, Eq. 9 and 11; integral form Eq. 21)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Burn law consequences: quasi-steady chamber pressure and the burned web (MODEL.md, LDPM; Algorithm C).
+"""Burn law consequences: quasi-steady chamber pressure and the burned web (docs/model.md, LDPM; Algorithm C).
 
 The burn-rate law itself lives on :class:`srbfdp.motor.BurnRateLaw` (``rate``, ``coefficients``).
 Tab ranges follow that class: tab i applies for ``p_min,i <= p < p_min,i+1``, the first tab
@@ -23,7 +23,7 @@ def cumtrapz(y, x):
 
 
 def quasi_steady_pressure(burn_area, throat_area, burn_rate_law: BurnRateLaw, density, cstar):
-    """Quasi-steady chamber pressure (MODEL.md, 'Quasi-steady limit' of Eq. 9, rho << rho_p).
+    """Quasi-steady chamber pressure (docs/model.md, 'Quasi-steady limit' of Eq. 9, rho << rho_p).
 
     Mass generated equals mass discharged, rho_p S_b r_b(p) = p s_et / c*, so for one tab
     (r_b = a p^n, a = a_ref / p_ref^n):

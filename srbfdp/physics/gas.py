@@ -1,6 +1,6 @@
-"""Ideal-gas nozzle flow (MODEL.md, 'Gas flow in the hole and nozzle', Eq. 8), thrust, choked flow.
+"""Ideal-gas nozzle flow (docs/model.md, 'Gas flow in the hole and nozzle', Eq. 8), thrust, choked flow.
 
-Conventions (MODEL.md): ``M`` is the *local* Mach number (not the paper's u/c0), ratios are
+Conventions (docs/model.md): ``M`` is the *local* Mach number (not the paper's u/c0), ratios are
 static over stagnation, and the Vandenkerckhove function uses (2/(gamma+1)), as in Eq. 9.
 All functions take numpy arrays and broadcast; nothing loops over samples in Python.
 """
@@ -33,7 +33,7 @@ def vandenkerckhove(gamma):
 # characteristic velocity and R_g T0
 # --------------------------------------------------------------------------------------------
 def rgt0_from_cstar(cstar, gamma):
-    """Product R_g T0 from the characteristic velocity (MODEL.md, symbols).
+    """Product R_g T0 from the characteristic velocity (docs/model.md, symbols).
 
     .. math:: R_g T_0 = (c^* \\Gamma)^2
 
@@ -53,7 +53,7 @@ def rgt0_from_cstar(cstar, gamma):
 
 
 def cstar_from_rgt0(rgt0, gamma):
-    """Characteristic velocity from R_g T0: c* = sqrt(R_g T0) / Gamma (MODEL.md, symbols).
+    """Characteristic velocity from R_g T0: c* = sqrt(R_g T0) / Gamma (docs/model.md, symbols).
 
     Parameters
     ----------
@@ -95,7 +95,7 @@ def cstar_from_thermo(gamma, flame_temperature, molar_mass):
 # isentropic relations
 # --------------------------------------------------------------------------------------------
 def temperature_ratio(mach, gamma):
-    """Static over stagnation temperature (MODEL.md, Eq. 8 section).
+    """Static over stagnation temperature (docs/model.md, Eq. 8 section).
 
     .. math:: T/T_0 = \\left(1 + \\frac{\\gamma-1}{2} M^2\\right)^{-1}
 
@@ -140,7 +140,7 @@ def density_ratio(mach, gamma):
 
 
 def area_ratio(mach, gamma):
-    """Isentropic area ratio A/A* at local Mach number M (MODEL.md, Eq. 8 section).
+    """Isentropic area ratio A/A* at local Mach number M (docs/model.md, Eq. 8 section).
 
     .. math:: \\frac{A}{A^*} = \\frac{1}{M}\\left[\\frac{2}{\\gamma+1}
               \\left(1+\\frac{\\gamma-1}{2}M^2\\right)\\right]^{\\frac{\\gamma+1}{2(\\gamma-1)}}
@@ -349,7 +349,7 @@ def _exit_pressure_ratio_many(e, g):
 
 
 def thrust_coefficient(gamma, eps, chamber_pressure, ambient_pressure=101325.0):
-    """Thrust coefficient of a choked, ideally expanding nozzle (MODEL.md, thrust).
+    """Thrust coefficient of a choked, ideally expanding nozzle (docs/model.md, thrust).
 
     .. math:: C_F = \\Gamma\\sqrt{\\frac{2\\gamma}{\\gamma-1}\\left(1-(p_e/p)^{(\\gamma-1)/\\gamma}\\right)}
               + \\epsilon\\,\\frac{p_e - p_a}{p}
@@ -387,7 +387,7 @@ def thrust_coefficient(gamma, eps, chamber_pressure, ambient_pressure=101325.0):
 
 
 def thrust(chamber_pressure, throat_area, exit_area, gamma, efficiency=1.0, ambient_pressure=101325.0):
-    """Thrust of a choked nozzle, F = eta C_F p A* (MODEL.md, thrust).
+    """Thrust of a choked nozzle, F = eta C_F p A* (docs/model.md, thrust).
 
     ``exit_area`` None means a sonic exit (eps = 1). An exit smaller than the (ablated) throat
     is treated as eps = 1: the exit is then the throat. Where ``chamber_pressure <= 0`` the
@@ -448,7 +448,7 @@ def choked_mass_flow(chamber_pressure, throat_area, cstar):
 
 
 def mass_flow_from_density(pressure, density, area, gamma):
-    """Choked discharge in the LDPM form, mdot = Gamma A sqrt(p rho) (MODEL.md, LDPM, Eq. 9).
+    """Choked discharge in the LDPM form, mdot = Gamma A sqrt(p rho) (docs/model.md, LDPM, Eq. 9).
 
     Equal to p A / c* when rho = p / (R_g T0). Negative p or rho are clipped to 0.
 

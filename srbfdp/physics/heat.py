@@ -1,7 +1,7 @@
-"""Heat transfer to a breach hole wall: heating delay and erosion speed (MODEL.md 'Hole growth',
+"""Heat transfer to a breach hole wall: heating delay and erosion speed (docs/model.md 'Hole growth',
 paper Appendix Eq. 24-36).
 
-Choices made here (MODEL.md asks to state them):
+Choices made here (docs/model.md asks to state them):
 
 - Convective flux: Dittus-Boelter / Bartz form with Pr = 1 by default and no Bartz sigma
   (property-variation) factor; the mass flux is the throat value G = Gamma p / sqrt(R_g T0);
@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..motor import Material
+from ..units import INCH, LB
 from .gas import R_UNIVERSAL, vandenkerckhove
 
 #: Stefan-Boltzmann constant (CODATA 2018). [W/(m2 K4)]
@@ -31,7 +32,7 @@ STEFAN_BOLTZMANN = 5.670374419e-8
 
 #: Bartz viscosity coefficient in SI: 46.6e-10 lb/(in s) * (M [g/mol])^0.5 * (T [degR])^0.6
 #: = 46.6e-10 * 17.85797 Pa s per lb/(in s) * 1.8^0.6 = 1.1841e-7 Pa s (M in g/mol, T in K).
-BARTZ_VISCOSITY_SI = 46.6e-10 * (0.45359237 / 0.0254) * 1.8**0.6
+BARTZ_VISCOSITY_SI = 46.6e-10 * (LB / INCH) * 1.8**0.6
 
 
 def gas_viscosity(flame_temperature, molar_mass):
@@ -69,7 +70,7 @@ def gas_viscosity(flame_temperature, molar_mass):
 
 def convective_flux(pressure, wall_temperature, hydraulic_diameter, gamma, rgt0, flame_temperature,
                     recovery="stagnation", prandtl=1.0, roughness=1.0):
-    """Convective heat flux from the hole gas to its wall (MODEL.md 'Hole growth', Eq. 30-32).
+    """Convective heat flux from the hole gas to its wall (docs/model.md 'Hole growth', Eq. 30-32).
 
     Dittus-Boelter / Bartz: with the throat mass flux G = Gamma p / sqrt(R_g T0),
 

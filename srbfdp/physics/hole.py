@@ -1,4 +1,4 @@
-"""Case-breach hole geometry: area, inverse, wetted perimeter (MODEL.md 'Hole growth', Eq. 18).
+"""Case-breach hole geometry: area, inverse, wetted perimeter (docs/model.md 'Hole growth', Eq. 18).
 
 Two site geometries (:class:`srbfdp.motor.FaultSite`):
 
@@ -19,7 +19,7 @@ from ..motor import FaultSite
 
 
 def circular_area(radius):
-    """Area of a circular hole, s_h = pi R_h^2 (MODEL.md, 'circular').
+    """Area of a circular hole, s_h = pi R_h^2 (docs/model.md, 'circular').
 
     Parameters
     ----------
@@ -59,7 +59,7 @@ def _lens_fraction(x):
 
 
 def disk_edge_area(radius, disk_radius):
-    """Area of the disk covered by a hole centred on its rim (Eq. 18, MODEL.md 'disk_edge').
+    """Area of the disk covered by a hole centred on its rim (Eq. 18, docs/model.md 'disk_edge').
 
     .. math:: s_h = R_d^2 \\left[\\pi - (2 - x^2)\\arccos(x/2) - x\\sqrt{1 - x^2/4}\\right],
               \\quad x = R_h/R_d \\in [0, 2]
@@ -261,7 +261,7 @@ def hydraulic_diameter(site: FaultSite, radius):
 
     ``circular``: D_h = 2 R_h (also above a ``max_radius`` cap, where it is 2 max_radius).
     ``disk_edge``: D_h = 4 s_h / P with P the lens perimeter (:func:`disk_edge_perimeter`);
-    this is our choice for the non-circular hole (MODEL.md asks to state it): D_h ->
+    this is our choice for the non-circular hole (docs/model.md asks to state it): D_h ->
     2 pi R_h/(pi + 2) ~ 1.22 R_h for a small hole and 2 R_d at saturation. Zero radius gives 0.
 
     Parameters

@@ -9,7 +9,11 @@ import numpy as np
 
 from ..results import AnalysisResult, Firing
 from . import scoring
-from .predict import TRUTH_HALF_WINDOW_S, Prediction
+
+#: Half width of the window over which the reconstruction is averaged for the truth. [s]
+TRUTH_HALF_WINDOW_S = 0.05
+
+
 def reconstructed_truth(full: AnalysisResult, t_query: float) -> tuple[float | None, str | None]:
     """Hole area of the full trace's Algorithm C reconstruction at ``t_query`` (median over
     +-TRUTH_HALF_WINDOW_S inside the active window) [m2], and a note when it is not available."""
@@ -23,8 +27,12 @@ def reconstructed_truth(full: AnalysisResult, t_query: float) -> tuple[float | N
     return float(np.median(np.maximum(np.asarray(rec.hole_area)[sel], 0.0))), None
 
 
-def evaluate(pred: Prediction, full: AnalysisResult, firing: Firing) -> dict[str, Any]:
-    """Scores of one prediction against the reconstruction of the whole trace."""
+def evaluate(pred, full: AnalysisResult, firing: Firing) -> dict[str, Any]:
+    """Scores of one prediction against the reconstruction of the whole trace.
+
+    ``pred`` is a :class:`srbfdp.prognose.predict.Prediction` (its ``to_s``, ``forecast`` and
+    ``alternatives``); :mod:`.predict` calls this module, not the other way round.
+    """
     if firing.time[-1] < pred.to_s - 1e-9:
         return {"available": False, "reason": f"the data end at {firing.time[-1]:.3f} s, before the horizon"}
     truth, why = reconstructed_truth(full, pred.to_s)

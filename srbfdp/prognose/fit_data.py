@@ -1,7 +1,7 @@
 r"""The data of the growth-model fits: increments of the decimated pressure and Eq. 20's known terms.
 
 Data: the measured pressure over the fit window ``[start, at]``, block-averaged
-(:func:`srbfdp.inference.sampling.decimate_for_inference`) to a step H close to the chamber's
+(:func:`srbfdp.numerics.sampling.decimate`) to a step H close to the chamber's
 pressure relaxation time tau_p = tau0/(1 - n). Why that step: without process noise the
 increments' scatter is sensor noise, whose differences are anti-correlated; treating them as
 independent (as Eq. 12 does) overstates the noise of slow parameters by about 2/(lambda H)
@@ -9,7 +9,7 @@ independent (as Eq. 12 does) overstates the noise of slow parameters by about 2/
 trajectory (which changes over seconds) is still resolved. The noise intensity D is profiled
 (its maximum-likelihood value, Eq. 13, for every parameter value).
 
-One correction to Eq. 20 (ours; MODEL.md takes T = T0): when the pressure falls the gas
+One correction to Eq. 20 (ours; docs/model.md takes T = T0): when the pressure falls the gas
 expands and cools, T/T0 = 1 + eps with, quasi-steadily,
 
 .. math:: \epsilon = \frac{\gamma - 1}{\gamma}\, \frac{d\ln p/dt}{\kappa_T}, \qquad
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..inference.sampling import decimate_for_inference
 from ..inference.pressure_sde import PressureTerms
 from ..motor import Motor
+from ..numerics.sampling import block_length, decimate, savgol_smooth, uniform_step
 
 __all__ = ["FitData", "decimation_factor", "COOLING_WINDOW_S", "cooling_factor", "prepare", "batch_log_likelihood"]
 
@@ -64,11 +64,17 @@ class FitData:
 
 
 def decimation_factor(motor: Motor, h: float) -> int:
-    """Block length n with n h close to the pressure relaxation time tau0/(1 - n_b) (module doc)."""
+    """Block length n [-] with n h closest to the pressure relaxation time tau0/(1 - n_b) (module doc).
+
+    The block of :func:`srbfdp.numerics.sampling.decimate` chosen from the chamber time
+    tau0 = V0/(Gamma s_t0 sqrt(R_g T0)) [s] (docs/model.md, LDPM time scales) and the step h [s]:
+    near the relaxation time, not below it as ``track``'s, because there the sensor noise's
+    anti-correlated differences would overstate the noise of the slow growth parameters.
+    """
     pr = motor.propellant
     tau0 = motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * math.sqrt(pr.rgt0))
     n_b = float(pr.burn_rate.tabs[0].n)
-    return max(1, int(round(tau0 / (1.0 - n_b) / h)))
+    return block_length(h, tau0 / (1.0 - n_b), rounding="nearest")
 
 
 #: Window of the Savitzky-Golay derivative for the temperature correction. [s]
@@ -77,9 +83,7 @@ COOLING_WINDOW_S = 0.2
 
 def cooling_factor(terms: PressureTerms, t, p, tm, pm) -> np.ndarray:
     """sqrt(T/T0) = sqrt(1 + eps) at the midpoints (module docstring). [-]"""
-    from ..diagnose.reconstruct import savgol_smooth
-
-    h = float(np.median(np.diff(t)))
+    h, _ = uniform_step(t)
     win = max(COOLING_WINDOW_S, 5 * h)
     if t.size < 7:
         return np.ones_like(tm)
@@ -98,10 +102,10 @@ def prepare(t, p, terms: PressureTerms, start: float, end: float, factor: int, *
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     sel = (t >= start) & (t <= end)
-    td, pd = decimate_for_inference(t[sel], p[sel], factor) if factor > 1 else (t[sel], p[sel])
+    td, pd = decimate(t[sel], p[sel], factor) if factor > 1 else (t[sel], p[sel])
     tm = 0.5 * (td[1:] + td[:-1])
     pm = 0.5 * (pd[1:] + pd[:-1])
-    h = float(np.median(np.diff(td)))
+    h, _ = uniform_step(td)
     cool = cooling_factor(terms, td, pd, tm, pm) if temperature_correction else np.ones_like(tm)
     return FitData(
         t=td, p=pd, tm=tm, pm=pm, pdot=np.diff(pd) / np.diff(td), gain=terms.at("gain", tm) * cool,

@@ -1,4 +1,4 @@
-r"""Posterior predictive forward pass of Eq. 20 (MODEL.md 'Prognostics'; paper Sec. 7, Fig. 9).
+r"""Posterior predictive forward pass of Eq. 20 (docs/model.md 'Prognostics'; paper Sec. 7, Fig. 9).
 
 N parameter sets drawn from the growth model's posterior are carried forward from the cut-off
 ``at`` to ``to`` together, as numpy arrays over the samples (a loop over time steps, never over

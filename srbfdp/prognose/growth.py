@@ -1,4 +1,4 @@
-r"""Growth models of the case-breach hole area s_h(t) for the prognosis (MODEL.md 'Prognostics',
+r"""Growth models of the case-breach hole area s_h(t) for the prognosis (docs/model.md 'Prognostics',
 'Hole growth'; paper Sec. 7, Eq. 18, 22-23, 28, 35).
 
 Two kinds of model:
@@ -7,7 +7,7 @@ Two kinds of model:
   ``tau = (t - t0)/T_scale`` and s_h = 0 before the detected onset t0. Basis: the six terms
   ``{1, tau, ..., tau^5}`` of Eq. 23. The constant is kept (Eq. 22 drops it) because the onset
   the detector dates lags the true breach, so the hole is not zero at t0. Linear in a_m.
-- :class:`PhysicalGrowth`, the physical laws of MODEL.md on a known site geometry
+- :class:`PhysicalGrowth`, the physical laws of docs/model.md on a known site geometry
   (``circular`` or ``disk_edge``, Eq. 18): the case is breached at ``t_b`` with a hole of radius
   ``R0``; after the heating delay ``t_d`` its radius grows at
 
@@ -17,7 +17,7 @@ Two kinds of model:
   disk_edge, pi max_radius^2 for a capped circular hole). Two laws:
 
   * ``erosion`` (k = 0, M inferred): the constant-speed-with-pressure-exponent law of
-    ``simulate --erosion-rate V --erosion-exponent M`` (CONTRACT.md);
+    ``simulate --erosion-rate V --erosion-exponent M`` (docs/cli.md, 'simulate');
   * ``heat`` (k = 0.2, M = 0.8): the shape of the heat-transfer law, Eq. 29-35, with the
     design's propellant and case metal: Q_c ~ G^0.8 D_h^-0.2 with the throat mass flux G ~ p
     (so the speed follows p^0.8 and falls as the hole grows) plus the radiative flux Q_R,

@@ -1,4 +1,4 @@
-"""Posterior of the polynomial growth model (MODEL.md Eq. 20 with Eq. 22-23).
+"""Posterior of the polynomial growth model (docs/model.md Eq. 20 with Eq. 22-23).
 
 Exact Bayesian linear regression on the increments through
 :func:`srbfdp.inference.bayes.infer` (drift linear in a_m, Jacobian term kept).

@@ -1,4 +1,4 @@
-r"""Posterior of the growth-model parameters from the pressure increments (MODEL.md 'Prognostics',
+r"""Posterior of the growth-model parameters from the pressure increments (docs/model.md 'Prognostics',
 Eq. 20 with Eq. 12-16; paper Sec. 7).
 
 The parts, one module each:

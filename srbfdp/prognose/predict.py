@@ -16,9 +16,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConvergenceError, OptionError, SrbfdpError
+from ..model.trace import trace_state
+from ..numerics.sampling import uniform_step
 from ..motor import Motor
 from ..numerics.threads import one_blas_thread
-from ..results import AnalysisResult, Firing
+from ..results import AnalysisResult, Calibration, Firing
 from . import growth
 from .fit_data import decimation_factor, prepare
 from .growth_posterior import GrowthPosterior
@@ -27,7 +29,7 @@ from .polynomial_fit import fit_polynomial
 from .posterior import choose
 from .forecast import Forecast, StartState, forecast
 
-__all__ = ["MODELS", "Prediction", "PredictionSeries", "predict_firing", "predict_series", "replay_cutoffs", "PRE_ONSET_LOOKBACK_S", "TRUTH_HALF_WINDOW_S"]
+__all__ = ["MODELS", "Prediction", "PredictionSeries", "predict_firing", "predict_series", "replay_cutoffs", "check_request", "PRE_ONSET_LOOKBACK_S"]
 
 
 MODELS = ("auto", "polynomial", "disk_edge", "circular")
@@ -35,10 +37,6 @@ MODELS = ("auto", "polynomial", "disk_edge", "circular")
 
 #: Nominal data kept before the detected onset in the fit window. [s]
 PRE_ONSET_LOOKBACK_S = 2.0
-
-
-#: Half width of the window over which the reconstruction is averaged for the truth. [s]
-TRUTH_HALF_WINDOW_S = 0.05
 
 
 #: Site restriction in ``auto``: the analysis' site is used alone above this confidence.
@@ -80,28 +78,37 @@ def _cut(firing: Firing, at: float) -> Firing:
                    flags=None if firing.flags is None else firing.flags[sel])
 
 
-def start_state(cut: Firing, motor: Motor, ignition: float, cal: dict, factor: int) -> StartState:
-    from ..physics import ablation, burn
-
+def start_state(cut: Firing, motor: Motor, ignition: float, cal: Calibration, factor: int) -> StartState:
+    """The state at the cut-off the forecast starts from: its time, pressure (the last block's
+    mean), web and throat radius. Web and throat are :func:`srbfdp.model.trace.trace_state`
+    integrated from the first sample at or after ``ignition`` (the web clipped at the web
+    thickness)."""
     t, p = cut.time, cut.pressure
-    sel = t >= ignition
-    pb = np.maximum(p[sel], 0.0)
-    f_a = float(cal.get("burn_rate_scale") or 1.0)
-    law = motor.propellant.burn_rate.scaled(f_a) if f_a != 1.0 else motor.propellant.burn_rate
-    web = float(min(burn.web_from_pressure(t[sel], pb, law)[-1], motor.grain.web_thickness))
-    rt = float(ablation.radius_from_pressure(t[sel], pb, motor.nozzle.throat_radius, motor.nozzle.ablation)[-1])
+    f_a = float(cal.burn_rate_scale or 1.0)
+    state = trace_state(t, p, motor, ignition=ignition, burn_rate_scale=f_a, origin="ignition")
+    web = float(state.web[-1])
+    rt = float(state.throat_radius[-1])
     return StartState(
         time=float(t[-1]), pressure=float(np.mean(p[-max(factor, 1):])), web=web, throat_radius=rt,
-        burn_rate_scale=f_a, flow_scale=float(cal.get("flow_scale") or 1.0),
-        flow_scale_sigma=float(cal.get("flow_scale_sigma") or 0.0), thrust_scale=float(cal.get("thrust_scale") or 1.0),
+        burn_rate_scale=f_a, flow_scale=float(cal.flow_scale or 1.0),
+        flow_scale_sigma=float(cal.flow_scale_sigma or 0.0), thrust_scale=float(cal.thrust_scale or 1.0),
         baseline=motor.baseline,
     )
 
 
+def check_request(*, model: str, horizon: float | None, to: float | None) -> None:
+    """The options of a prediction that need no data: a growth model of :data:`MODELS` and exactly
+    one of ``horizon`` and ``to``. :func:`predict_firing` checks them first; a caller may check them
+    before it reads anything."""
+    if model not in MODELS:
+        raise OptionError(f"unknown model {model!r}; use one of {', '.join(MODELS)}", field="growth model")
+    if (to is None) == (horizon is None):
+        raise OptionError("give exactly one of a horizon (a duration past the cut-off) or an end time",
+                          field="forecast end")
+
+
 def _candidates(motor: Motor, option: str, analysis: AnalysisResult, notes: list[str]):
-    """(polynomial wanted, physical models) for a --model option."""
-    if option not in MODELS:
-        raise OptionError(f"unknown model {option!r}; use one of {', '.join(MODELS)}", field="--model")
+    """(polynomial wanted, physical models) for a growth-model option of :data:`MODELS`."""
     if option == "polynomial":
         return True, []
     if option in ("disk_edge", "circular"):
@@ -109,7 +116,7 @@ def _candidates(motor: Motor, option: str, analysis: AnalysisResult, notes: list
         if not phys:
             raise OptionError(f"the design has no fault site of geometry {option}; its sites: "
                               + (", ".join(f"{s.name} ({s.geometry})" for s in motor.fault_sites) or "none"),
-                              field="--model")
+                              field="growth model")
         return False, phys
     b = analysis.breach
     sites = None
@@ -130,32 +137,33 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
 
     timings: dict[str, float] = {}
     t0 = _time.perf_counter()
+    check_request(model=model, horizon=horizon, to=to)
     t_data = firing.time
     at = float(t_data[-1]) if at is None else float(at)
     if not (t_data[0] < at <= t_data[-1] + 1e-9):
-        raise OptionError(f"{at:g} s is outside the data ({t_data[0]:.3g}-{t_data[-1]:.3g} s)", field="--at")
-    if (to is None) == (horizon is None):
-        raise OptionError("give exactly one of --horizon DURATION or --to TIME", field="--to")
+        raise OptionError(f"{at:g} s is outside the data ({t_data[0]:.3g}-{t_data[-1]:.3g} s)", field="cut-off time")
     to = at + float(horizon) if to is None else float(to)
     if not to > at:
-        raise OptionError(f"the horizon ({to:g} s) must lie after --at ({at:g} s)", field="--to" if horizon is None else "--horizon")
+        raise OptionError(f"the horizon ({to:g} s) must lie after the cut-off ({at:g} s)",
+                          field="forecast end" if horizon is None else "horizon")
     if samples < 10:
-        raise OptionError(f"need at least 10 samples, got {samples}", field="--samples")
+        raise OptionError(f"need at least 10 samples, got {samples}", field="samples")
     rng = np.random.default_rng(seed)
     cut = _cut(firing, at)
     if cut.time.size < 50:
-        raise OptionError(f"only {cut.time.size} samples up to {at:g} s", field="--at")
+        raise OptionError(f"only {cut.time.size} samples up to {at:g} s", field="cut-off time")
     try:
         an = analyze_firing(cut, motor, AnalyzeOptions(web_calibration=False))
     except SrbfdpError:
         raise
     except Exception as exc:  # the cut is too short for the analysis
-        raise OptionError(f"the data up to {at:g} s cannot be analysed ({exc}); choose a later --at", field="--at") from None
+        raise OptionError(f"the data up to {at:g} s cannot be analysed ({exc}); choose a later cut-off",
+                          field="cut-off time") from None
     timings["analyze_cut_s"] = _time.perf_counter() - t0
     if at <= an.ignition_s:
-        raise OptionError(f"{at:g} s is before the ignition ({an.ignition_s:.3f} s)", field="--at")
+        raise OptionError(f"{at:g} s is before the ignition ({an.ignition_s:.3f} s)", field="cut-off time")
     cal = an.calibration
-    h = float(np.median(np.diff(cut.time)))
+    h, _ = uniform_step(cut.time)
     factor = decimation_factor(motor, h)
     start = start_state(cut, motor, an.ignition_s, cal, factor)
     notes: list[str] = []
@@ -171,14 +179,14 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
                           analysis=an, decimation={"factor": factor, "step_s": factor * h}, timings=timings)
     t1 = _time.perf_counter()
     terms = pressure_terms(cut.time, cut.pressure, motor, ignition=an.ignition_s,
-                           burn_rate_scale=float(cal.get("burn_rate_scale") or 1.0),
-                           flow_scale=float(cal.get("flow_scale") or 1.0), baseline=motor.baseline)
-    cal_end = (cal.get("window_s") or [an.ignition_s, an.ignition_s])[1]
+                           burn_rate_scale=float(cal.burn_rate_scale or 1.0),
+                           flow_scale=float(cal.flow_scale or 1.0), baseline=motor.baseline)
+    cal_end = (cal.window_s or (an.ignition_s, an.ignition_s))[1]
     w0 = max(float(cal_end), onset - PRE_ONSET_LOOKBACK_S)
     data = prepare(cut.time, cut.pressure, terms, w0, at, factor)
     if data.K < 12:
-        raise OptionError(f"too little data between {w0:.3f} s and --at {at:g} s for the fit ({data.K} steps of "
-                          f"{data.h * 1e3:.1f} ms); choose a later --at", field="--at")
+        raise OptionError(f"too little data between {w0:.3f} s and the cut-off at {at:g} s for the fit ({data.K} "
+                          f"steps of {data.h * 1e3:.1f} ms); choose a later cut-off", field="cut-off time")
     want_poly, phys = _candidates(motor, model, an, notes)
     fits: list[GrowthPosterior] = []
     if want_poly:
@@ -248,12 +256,12 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
 def replay_cutoffs(firing: Firing, full: AnalysisResult, step: float, to: float | None) -> list[float]:
     """Cut-offs every ``step`` from the full trace's onset (or ignition) + step to the horizon/end."""
     if not step > 0:
-        raise OptionError("must be positive", field="--replay")
+        raise OptionError("must be positive", field="replay step")
     base = full.breach.onset_s if full.breach.detected else full.ignition_s
     end = min(to if to is not None else firing.time[-1], firing.time[-1])
     cuts = list(np.arange(base + step, end - 1e-9, step))
     if not cuts:
-        raise OptionError(f"no cut-off between {base:.3f} s + {step:g} s and {end:.3f} s", field="--replay")
+        raise OptionError(f"no cut-off between {base:.3f} s + {step:g} s and {end:.3f} s", field="replay step")
     return [float(c) for c in cuts]
 
 

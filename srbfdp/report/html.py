@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 
-from .summary import M2_PER_IN2, N_PER_LBF, PA_PER_PSI
+from ..units import IN2, INCH, LBF, MPA, PSI
+from .quality_view import data_quality_view
 
 __all__ = [
     "render_html", "verdict_text", "key_numbers", "verdict_facts", "detector_rows", "calibration_view", "fmt_sig",
@@ -31,9 +32,8 @@ _HANDLED = {
     "schema", "firing", "motor", "motor_source", "method", "fault_mode", "fault_mode_reason",
     "breach", "calibration", "notes", "inputs", "versions", "units", "ignition_s", "burnout_s",
     "burn_time_s", "total_impulse_Ns", "peak_pressure_Pa", "peak_thrust_measured_N",
-    "peak_thrust_model_N", "n_samples", "has_thrust",
+    "peak_thrust_model_N", "n_samples", "has_thrust", "data_quality",
 }
-M_PER_IN = 0.0254
 
 # what each analysis plot shows, under the plot
 CAPTIONS = {
@@ -135,7 +135,7 @@ def verdict_text(summary: Mapping[str, Any]) -> str | None:
         text += f" at {onset:.2f} s"
     area = _num(b.get("max_hole_area_m2"))
     if area is not None:
-        text += f", max hole area {area * 1e6:.0f} mm² ({area / M2_PER_IN2:.2f} in²)"
+        text += f", max hole area {area * 1e6:.0f} mm² ({area / IN2:.2f} in²)"
     if b.get("site"):
         text += f", site {b['site']}"
         conf = _site_confidence(b)
@@ -156,12 +156,12 @@ def _verdict_kind(summary: Mapping[str, Any]) -> tuple[str, str]:
 
 
 def _area_text(area: float) -> str:
-    return f"{fmt_sig(area * 1e6)}\u00a0mm² ({fmt_sig(area / M2_PER_IN2, 3)}\u00a0in²)"
+    return f"{fmt_sig(area * 1e6)}\u00a0mm² ({fmt_sig(area / IN2, 3)}\u00a0in²)"
 
 
 def _diameter_text(area: float) -> str:
     d = math.sqrt(4.0 * area / math.pi)
-    return f"{fmt_sig(d * 1e3, 3)}\u00a0mm ({fmt_sig(d / M_PER_IN, 3)}\u00a0in)"
+    return f"{fmt_sig(d * 1e3, 3)}\u00a0mm ({fmt_sig(d / INCH, 3)}\u00a0in)"
 
 
 def verdict_facts(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
@@ -231,13 +231,13 @@ def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
     add("Burnout", summary.get("burnout_s"), lambda v: f"{v:.3f} s")
     add("Burn time", summary.get("burn_time_s"), lambda v: f"{v:.3f} s")
     add("Peak chamber pressure", summary.get("peak_pressure_Pa"),
-        lambda v: f"{fmt_sig(v / 1e6)} MPa", lambda v: f"{fmt_sig(v / PA_PER_PSI)} psi")
+        lambda v: f"{fmt_sig(v / MPA)} MPa", lambda v: f"{fmt_sig(v / PSI)} psi")
     add("Peak thrust (measured)", summary.get("peak_thrust_measured_N"),
-        lambda v: f"{fmt_sig(v)} N", lambda v: f"{fmt_sig(v / N_PER_LBF)} lbf")
+        lambda v: f"{fmt_sig(v)} N", lambda v: f"{fmt_sig(v / LBF)} lbf")
     add("Peak thrust (load-cell model)", summary.get("peak_thrust_model_N"),
-        lambda v: f"{fmt_sig(v)} N", lambda v: f"{fmt_sig(v / N_PER_LBF)} lbf")
+        lambda v: f"{fmt_sig(v)} N", lambda v: f"{fmt_sig(v / LBF)} lbf")
     add("Total impulse", summary.get("total_impulse_Ns"),
-        lambda v: f"{fmt_sig(v)} N s", lambda v: f"{fmt_sig(v / N_PER_LBF)} lbf s")
+        lambda v: f"{fmt_sig(v)} N s", lambda v: f"{fmt_sig(v / LBF)} lbf s")
     if b:
         detected = bool(b.get("detected"))
         add("Breach onset", b.get("onset_s"), lambda v: f"{v:.3f} s")
@@ -245,11 +245,11 @@ def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
             add("Detector alarm", det.get("alarm_s"), lambda v: f"{v:.3f} s")
         label = "Max hole area" if detected else "Largest hole-area estimate (not significant)"
         add(label, b.get("max_hole_area_m2"),
-            lambda v: f"{fmt_sig(v * 1e6)} mm²", lambda v: f"{fmt_sig(v / M2_PER_IN2, 3)} in²")
+            lambda v: f"{fmt_sig(v * 1e6)} mm²", lambda v: f"{fmt_sig(v / IN2, 3)} in²")
         area = _num(b.get("max_hole_area_m2"))
         if detected and area is not None and area > 0:
             d = math.sqrt(4.0 * area / math.pi)
-            rows.append(("Equivalent hole diameter", f"{fmt_sig(d * 1e3, 3)} mm", f"{fmt_sig(d / M_PER_IN, 3)} in"))
+            rows.append(("Equivalent hole diameter", f"{fmt_sig(d * 1e3, 3)} mm", f"{fmt_sig(d / INCH, 3)} in"))
         if detected:
             add("Max hole area / nozzle throat", b.get("max_hole_fraction_of_throat"), lambda v: _pct(v, 3))
         add("Time of max hole area", b.get("time_of_max_s"), lambda v: f"{v:.3f} s")
@@ -360,7 +360,7 @@ def _baseline_rows(b: Mapping[str, Any]) -> list[tuple[str, str]]:
     web = b.get("web_m")
     if isinstance(web, Sequence) and len(web) == 2 and all(_num(x) is not None for x in web):
         mm = f"{float(web[0]) * 1e3:.2f} – {float(web[1]) * 1e3:.2f} mm"
-        inch = f"{float(web[0]) / M_PER_IN:.3f} – {float(web[1]) / M_PER_IN:.3f} in"
+        inch = f"{float(web[0]) / INCH:.3f} – {float(web[1]) / INCH:.3f} in"
         row("web_m", "Web covered", f"{mm} ({inch})")
     else:
         row("web_m", "Web covered", _fmt(web))
@@ -531,6 +531,7 @@ def render_html(
         "has_calibration": "calibration" in summary,
         "calibration": calibration_view(summary.get("calibration")),
         "notes": [str(n) for n in (summary.get("notes") or [])],
+        "data_quality": data_quality_view(summary.get("data_quality")),
         "versions": _flatten(dict(versions or {})),
         "schema": summary.get("schema"),
         "tables": {name: _preview(df, summary) for name, df in (tables_preview or {}).items()},

@@ -13,16 +13,16 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..results import AnalysisResult
+from ..units import IN2, LBF, MPA, PSI
 from .decimate import decimate_for_plot, decimate_many
-from .summary import M2_PER_IN2, N_PER_LBF, PA_PER_PSI
 
 __all__ = ["analysis_figures", "figure_png", "new_figure", "DPI"]
 
 DPI = 110
 N_OUT = 4000
-_MPA_TO_PSI = 1e6 / PA_PER_PSI
-_MM2_TO_IN2 = 1e-6 / M2_PER_IN2
-_KN_TO_LBF = 1e3 / N_PER_LBF
+_MPA_TO_PSI = MPA / PSI
+_MM2_TO_IN2 = 1e-6 / IN2
+_KN_TO_LBF = 1e3 / LBF
 
 
 def new_figure(nrows: int = 1, figsize=(9.0, 4.8), sharex: bool = False):

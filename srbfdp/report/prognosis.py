@@ -12,7 +12,7 @@ from ..prognose.predict import Prediction, PredictionSeries
 
 
 def prediction_block(pred: Prediction) -> dict[str, Any]:
-    """The CONTRACT ``prediction`` block of summary.json."""
+    """The ``prediction`` block of summary.json (docs/cli.md, 'Report folder')."""
     fc = pred.forecast
     q_p = np.quantile(fc.pressure_at_to, (0.05, 0.5, 0.95))
     finite_bo = fc.burnout_s[np.isfinite(fc.burnout_s)]
@@ -45,7 +45,7 @@ def prediction_block(pred: Prediction) -> dict[str, Any]:
 
 
 def prognosis_table(pred: Prediction):
-    """``prognosis.csv``: the CONTRACT columns, then thrust quantiles."""
+    """``prognosis.csv``: the columns of docs/cli.md ('Report folder'), then thrust quantiles."""
     import pandas as pd
 
     fc = pred.forecast
@@ -73,7 +73,7 @@ def cutoffs_table(run: PredictionSeries):
 
 def prediction_summary(run: PredictionSeries, inputs: dict | None = None, timings: dict | None = None) -> dict[str, Any]:
     """``summary.json`` of ``predict``: the analysis summary of the data up to the (last) cut-off,
-    plus the CONTRACT ``prediction`` block (and ``predictions`` / ``prognostic_metrics`` for a
+    plus the ``prediction`` block (docs/cli.md, 'Report folder') (and ``predictions`` / ``prognostic_metrics`` for a
     series of cut-offs)."""
     from .summary import analysis_summary, json_safe
 
@@ -97,7 +97,7 @@ def prediction_summary(run: PredictionSeries, inputs: dict | None = None, timing
 
 def write_prediction_report(run: PredictionSeries, out_dir, *, force: bool = False, inputs: dict | None = None,
                             timings: dict | None = None) -> Path:
-    """Write the ``predict`` report folder (CONTRACT.md 'Report folder') atomically."""
+    """Write the ``predict`` report folder (docs/cli.md, 'Report folder') atomically."""
     from .html import render_html
     from .prognosis_plots import prognosis_figures
     from .writer import figures_to_png, write_report

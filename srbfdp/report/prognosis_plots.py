@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..units import IN2, MPA, PSI
 from .decimate import decimate_for_plot
 from .plots import N_OUT, secondary_axis, new_figure
-from .summary import M2_PER_IN2, PA_PER_PSI
 
 __all__ = ["fan_chart", "horizon_distribution", "prognosis_figures"]
 
-_MM2_TO_IN2 = 1e-6 / M2_PER_IN2
-_MPA_TO_PSI = 1e6 / PA_PER_PSI
+_MM2_TO_IN2 = 1e-6 / IN2
+_MPA_TO_PSI = MPA / PSI
 
 
 def _band(ax, t, q, scale, color, label):

@@ -1,7 +1,4 @@
-"""``summary.json`` of an analysis: a JSON-safe dict (schema ``srbfdp.summary/1``).
-
-Also holds the exact US-customary display factors the HTML page and the plots share.
-"""
+"""``summary.json`` of an analysis: a JSON-safe dict (schema ``srbfdp.summary/1``)."""
 
 from __future__ import annotations
 
@@ -14,25 +11,18 @@ from typing import Any
 
 import numpy as np
 
-from ..results import AnalysisResult
+from ..results import AnalysisResult, BaselineInfo, Calibration
 
 __all__ = [
     "SCHEMA",
     "UNITS",
-    "PA_PER_PSI",
-    "N_PER_LBF",
-    "M2_PER_IN2",
     "analysis_summary",
+    "calibration_summary",
     "json_safe",
     "default_versions",
 ]
 
 SCHEMA = "srbfdp.summary/1"
-
-# Exact definitions: 1 lbf = 4.4482216152605 N, 1 in = 0.0254 m, psi = lbf / in^2.
-N_PER_LBF = 4.4482216152605
-M2_PER_IN2 = 0.0254**2
-PA_PER_PSI = N_PER_LBF / M2_PER_IN2
 
 UNITS = {
     "time": "s",
@@ -119,8 +109,56 @@ def _hole_fraction_of_throat(result: AnalysisResult) -> float | None:
     return float(area) / throat if np.isfinite(throat) and throat > 0 else None
 
 
+#: What each calibration scale means, as ``summary.json`` states it.
+CALIBRATION_MEANING = {
+    "burn_rate_scale": "factor applied to the design's a_ref (from web / integral of r_b dt)",
+    "flow_scale": "nominal s_et/s_t; the design's a*rho_p*c*/s_t product is off by this factor",
+    "thrust_scale": "nominal F/(eta C_F p s_t); eta*s_t from thrust vs the design's",
+}
+
+
+def _baseline_summary(b: BaselineInfo) -> dict[str, Any]:
+    return {
+        "sources": list(b.sources),
+        "web_m": list(b.web_m),
+        "correction_range": list(b.correction_range),
+        "spread_max": b.spread_max,
+        "smoother": b.smoother,
+    }
+
+
+def calibration_summary(cal: Calibration) -> dict[str, Any]:
+    """The ``calibration`` block of ``summary.json``: the scales, their meaning and notes, then each
+    sister firing's own block (``per_firing``, with ``--calibrate-on``) and the learned ``baseline``."""
+    out: dict[str, Any] = {
+        "source": cal.source,
+        "window_s": list(cal.window_s) if cal.window_s else None,
+        "burn_rate_scale": cal.burn_rate_scale,
+        "flow_scale": cal.flow_scale,
+        "flow_scale_sigma": cal.flow_scale_sigma,
+        "thrust_scale": cal.thrust_scale,
+        "meaning": dict(CALIBRATION_MEANING),
+        "notes": list(cal.notes),
+    }
+    if cal.per_firing:
+        out["per_firing"] = [calibration_summary(c) for c in cal.per_firing]
+    if cal.baseline is not None:
+        out["baseline"] = _baseline_summary(cal.baseline)
+    return out
+
+
+def _ballistics_block(result: AnalysisResult) -> dict[str, Any] | None:
+    """Ballistic figures by the standard definitions (:mod:`srbfdp.diagnose.ballistics`)."""
+    from ..diagnose.ballistics import analysis_ballistics
+
+    try:
+        return analysis_ballistics(result)
+    except (ValueError, TypeError, AttributeError):  # a result without the traces: no block
+        return None
+
+
 def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> dict[str, Any]:
-    """The ``summary.json`` dict of an analysis (CONTRACT.md, 'Report folder'). JSON-safe."""
+    """The ``summary.json`` dict of an analysis (docs/cli.md, 'Report folder'). JSON-safe."""
     b = result.breach
     th = result.thrust
     measured = th.measured if th.measured is not None else result.firing.thrust
@@ -158,7 +196,10 @@ def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> di
             "site_scores": dict(b.site_scores),
             "detector": dict(b.detector),
         },
-        "calibration": dict(result.calibration),
+        "calibration": calibration_summary(result.calibration),
+        "ballistics": _ballistics_block(result),
+        "data_quality": (result.firing.quality.as_dict() if getattr(result.firing, "quality", None) is not None
+                         else None),  # channel health (srbfdp.io.quality)
         "notes": list(dict.fromkeys((*result.firing.notes, *result.notes))),
         "inputs": dict(result.inputs),
         "versions": vers,

@@ -1,4 +1,4 @@
-"""Tables of an analysis, as DataFrames with the column names of CONTRACT.md (SI, unit in the name)."""
+"""Tables of an analysis, as DataFrames with the column names of docs/cli.md, 'Report folder' (SI, unit in the name)."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ TRACK_COLUMNS = ("time_s", "effective_throat_area_m2", "effective_throat_area_st
 
 
 def track_table(result):
-    """``track.csv``: exactly the CONTRACT.md columns (SI; D in Pa^2/s)."""
+    """``track.csv``: exactly the columns of docs/cli.md, 'Report folder' (SI; D in Pa^2/s)."""
     import pandas as pd
 
     return pd.DataFrame({
@@ -24,11 +24,12 @@ def track_table(result):
     }, columns=list(TRACK_COLUMNS))
 
 
-def track_summary(result, firing: str, motor) -> dict:
-    """``summary.json`` of a track report: ``changes_s`` plus what was chosen and why."""
+def track_summary(result, firing: str, motor, inputs: dict | None = None) -> dict:
+    """``summary.json`` of a track report: ``changes_s`` plus what was chosen and why, and last
+    the ``inputs`` the command was given (when given)."""
     from .summary import default_versions
 
-    return {
+    summary = {
         "schema": "srbfdp.track/1",
         "firing": firing,
         "motor": motor.name,
@@ -57,3 +58,6 @@ def track_summary(result, firing: str, motor) -> dict:
         "notes": list(result.notes),
         "versions": default_versions(),
     }
+    if inputs is not None:
+        summary["inputs"] = dict(inputs)
+    return summary

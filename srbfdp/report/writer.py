@@ -178,20 +178,28 @@ def write_analysis_report(
     out_dir: str | os.PathLike,
     force: bool = False,
     versions: dict | None = None,
+    plots: bool = True,
 ) -> Path:
-    """Build tables, ``summary.json``, plots and ``index.html`` from an analysis and write them."""
+    """Build tables, ``summary.json``, plots and ``index.html`` from an analysis and write them.
+
+    ``plots=False`` (``--no-plots``) draws no figures and never imports matplotlib: the folder has
+    the tables, ``summary.json`` and an ``index.html`` without images, and no ``plots/``.
+    """
     from ..io.outputs import check_report_target
     from .html import render_html
 
     out = Path(out_dir)
     check_report_target(out, force=force, command="analyze")  # fail before spending time on plots
-    from .plots import analysis_figures
     from .summary import analysis_summary
     from .tables import analysis_tables
 
     tables = analysis_tables(result)
     summary = analysis_summary(result, versions)
-    pngs = figures_to_png(analysis_figures(result))
+    pngs: dict[str, bytes] = {}
+    if plots:
+        from .plots import analysis_figures
+
+        pngs = figures_to_png(analysis_figures(result))
     name = Path(result.firing.source).name if result.firing.source else result.motor_name
     html = render_html(
         f"srbfdp analysis: {name}",

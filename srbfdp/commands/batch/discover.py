@@ -1,7 +1,8 @@
 """Discovery for ``srbfdp batch``: the firings under a folder, their designs and report folder names.
 
 :func:`discover` walks a folder for firings (``.csv``, ``.csv.gz``/``.bz2``/``.xz``, ``.parquet``,
-``.xlsx``), pairs each with its
+``.xlsx``; each sheet of a workbook with several sheets is a firing, ``book.xlsx::SHEET``, report
+``<stem>__<sheet>``), pairs each with its
 beside-design (:func:`srbfdp.commands.common.beside_design`) and gives each a report folder name that
 cannot collide (:func:`report_names`); report folders, truth files and designs are not taken
 for firings.
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from ...errors import DesignError, OptionError
 
-__all__ = ["FIRING_SUFFIXES", "Task", "discover", "report_names"]
+__all__ = ["FIRING_SUFFIXES", "SHEET_SEP", "Task", "discover", "report_names", "split_sheet"]
 
 #: suffixes of firing files, longest first (``.csv.gz`` before ``.csv``)
 FIRING_SUFFIXES = (".csv.gz", ".csv.bz2", ".csv.xz", ".csv", ".parquet", ".xlsx")
@@ -117,21 +118,81 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
                 p = here / fn
                 found.append((p, p.relative_to(root).as_posix()))
     found.sort(key=lambda t: t[1])
-    names = report_names([rel for _, rel in found])
+    found = _split_workbooks(found)
+    names = report_names([_name_rel(rel) for _, rel in found])
     from ..common import beside_design
 
     tasks = []
     for (p, rel), name in zip(found, names):
+        book, _ = split_sheet(p)
+        if book != p:  # a sheet of a workbook: the workbook's design
+            p_design = book
+        else:
+            p_design = p
         # f.csv.gz pairs with f.yaml as f.csv does (beside_design strips only the last suffix)
-        suffix = firing_suffix(p.name)
-        lookup = p.with_name(p.name[: -len(suffix)] + ".csv") if "." in suffix[1:] else p
+        suffix = firing_suffix(p_design.name)
+        lookup = p_design.with_name(p_design.name[: -len(suffix)] + ".csv") if "." in suffix[1:] else p_design
         try:
             design, err = beside_design(lookup), None
         except DesignError as exc:
-            design, err = None, DesignError(exc.message.replace(lookup.name, p.name) if lookup != p else exc.message,
+            design, err = None, DesignError(exc.message.replace(lookup.name, p_design.name) if lookup != p_design else exc.message,
                                             source=str(p), field=exc.field).one_line()
         tasks.append(Task(path=p, rel=rel, name=name, design=design, design_error=err))
     return tasks
+
+
+#: between a workbook's path and a sheet's name in a batch task's path: ``book.xlsx::FIRE1``
+SHEET_SEP = "::"
+
+
+def split_sheet(path: str | Path) -> tuple[Path, str | None]:
+    """``book.xlsx::FIRE1`` -> (``book.xlsx``, ``FIRE1``); any other path -> (path, None)."""
+    text = str(path)
+    low = text.lower()
+    for suffix in (".xlsx", ".xlsm"):
+        i = low.rfind(suffix + SHEET_SEP)
+        if i > 0:
+            book = Path(text[: i + len(suffix)])
+            if book.is_file():
+                return book, text[i + len(suffix) + len(SHEET_SEP):]
+    return Path(text), None
+
+
+def _sheet_names(path: Path) -> list[str]:
+    """Sheet names of a workbook (read-only open), [] when it does not open (its analysis says why)."""
+    try:
+        import openpyxl
+
+        book = openpyxl.load_workbook(path, read_only=True)
+        try:
+            return list(book.sheetnames)
+        finally:
+            book.close()
+    except Exception:  # noqa: BLE001 - not a readable workbook: one task, whose error names the file
+        return []
+
+
+def _split_workbooks(found: list[tuple[Path, str]]) -> list[tuple[Path, str]]:
+    """Every sheet of a workbook with more than one sheet is a firing of its own:
+    (``book.xlsx::SHEET``, ``rel::SHEET``)."""
+    out: list[tuple[Path, str]] = []
+    for p, rel in found:
+        names = _sheet_names(p) if p.name.lower().endswith(".xlsx") else []
+        if len(names) > 1:
+            out += [(Path(f"{p}{SHEET_SEP}{n}"), f"{rel}{SHEET_SEP}{n}") for n in names]
+        else:
+            out.append((p, rel))
+    return out
+
+
+def _name_rel(rel: str) -> str:
+    """The relative path a report name is made from: ``a/book.xlsx::FIRE 1`` -> ``a/book__FIRE_1.xlsx``."""
+    if SHEET_SEP not in rel:
+        return rel
+    book, sheet = rel.rsplit(SHEET_SEP, 1)
+    suffix = firing_suffix(book)
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in sheet).strip(".") or "sheet"
+    return f"{book[: len(book) - len(suffix)]}__{safe}{suffix}"
 
 
 def report_names(rels: Iterable[str]) -> list[str]:

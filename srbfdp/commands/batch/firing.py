@@ -1,8 +1,8 @@
 """The per-firing function of ``srbfdp batch`` and the input hash that makes a batch incremental.
 
-- :func:`analyze_one` is the per-firing function: a top-level pure library call on plain
-  arguments (paths and an options dict) that returns a plain dict row and never raises for a
-  bad firing. It runs the same in this process, in a process pool or on a dask worker (both
+- :func:`analyze_one` is the per-firing function: a top-level pure library call on plain,
+  picklable arguments (paths and an options dict holding a frozen ReaderOptions) that returns
+  a plain dict row and never raises for a bad firing. It runs the same in this process, in a process pool or on a dask worker (both
   pickle it by reference, so it stays a top-level function of an importable module).
 - :func:`input_hash` is the content hash that makes a batch incremental: sha256 over the firing
   bytes, the design bytes, the analysis options and the srbfdp version. It is stored in the
@@ -16,13 +16,15 @@ import hashlib
 import json
 import os
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from ... import __version__
 from ...errors import SrbfdpError
+from ..common import ReaderOptions
 
-__all__ = ["COLUMNS", "Row", "input_hash", "analyze_one"]
+__all__ = ["COLUMNS", "Row", "input_hash", "options_record", "analyze_one"]
 
 HASH_SCHEMA = b"srbfdp.input-hash/1"
 
@@ -35,6 +37,13 @@ Row = dict[str, Any]
 
 
 # ---- incremental -----------------------------------------------------------------------------
+def options_record(options: Mapping[str, Any]) -> dict[str, Any]:
+    """The batch options as they are written (the input hash, each report's ``inputs``, the
+    ``batch_summary.json``): the same keys, the :class:`ReaderOptions` as its dict."""
+    reader = options.get("reader")
+    return {**options, "reader": reader.as_dict()} if isinstance(reader, ReaderOptions) else dict(options)
+
+
 def _file_digest(h, path: str | Path) -> None:
     size = os.path.getsize(path)
     h.update(f"{Path(path).suffix.lower()}\0{size}\0".encode())
@@ -43,7 +52,7 @@ def _file_digest(h, path: str | Path) -> None:
             h.update(chunk)
 
 
-def input_hash(firing_path: str | Path, design_path: str | Path, options: dict[str, Any], version: str = __version__) -> str:
+def input_hash(firing_path: str | Path, design_path: str | Path, options: Mapping[str, Any], version: str = __version__) -> str:
     """sha256 hex digest of what an analysis depends on: firing bytes, design bytes, options, version.
 
     Paths and file times do not enter, so moving a campaign folder keeps its reports current;
@@ -52,7 +61,7 @@ def input_hash(firing_path: str | Path, design_path: str | Path, options: dict[s
     """
     h = hashlib.sha256(HASH_SCHEMA)
     h.update(f"\0srbfdp {version}\0".encode())
-    h.update(json.dumps(options, sort_keys=True, separators=(",", ":"), default=str).encode())
+    h.update(json.dumps(options_record(options), sort_keys=True, separators=(",", ":"), default=str).encode())
     h.update(b"\0firing\0")
     _file_digest(h, firing_path)
     h.update(b"\0design\0")
@@ -102,7 +111,7 @@ def analyze_one(
     firing_path: str,
     design_path: str,
     report_dir: str,
-    options: dict[str, Any],
+    options: Mapping[str, Any],
     force: bool = False,
 ) -> Row:
     """Analyse one firing and write its report; return its summary row. Never raises for a firing.
@@ -117,8 +126,8 @@ def analyze_one(
     report_dir : str
         Its report folder. An existing report is replaced when the inputs changed.
     options : dict
-        ``method``, ``calibrate_until`` [s] and ``reader`` (a :class:`~srbfdp.commands.common.ReaderOptions`
-        as a dict). They enter the input hash.
+        ``method``, ``calibrate_until`` [s], ``reader`` (a :class:`~srbfdp.commands.common.ReaderOptions`)
+        and ``options_path``/``options_text``. They enter the input hash (:func:`options_record`).
     force : bool
         Analyse even when the report's input hash matches.
 
@@ -132,24 +141,32 @@ def analyze_one(
     t0 = time.perf_counter()
     row = empty_row(str(firing_path), str(design_path), None)
     try:
+        from dataclasses import replace
+
+        from .discover import split_sheet
+
+        book, sheet = split_sheet(firing_path)
+        if sheet is not None:  # one sheet of a workbook (discover: book.xlsx::SHEET)
+            firing_path = str(book)
+            options = {**options, "reader": replace(options.get("reader") or ReaderOptions(), sheet=sheet)}
         h = input_hash(firing_path, design_path, options)
         row["input_hash"] = h
         prev = None if force else _read_summary(report_dir)
         if prev is not None and (prev.get("inputs") or {}).get("input_hash") == h:
             row.update(_fields_from_summary(prev), status="skipped", report=str(report_dir))
         else:
-            from ..common import ReaderOptions
             from ..analyze import analyze
             from ...report.writer import write_analysis_report
 
+            record = options_record(options)
             run = analyze(
                 firing_path, motor_path=design_path, out=report_dir, write=False,
                 method=options.get("method"), calibrate_until=options.get("calibrate_until"),
-                reader=ReaderOptions(**(options.get("reader") or {})), options_path=options.get("options_path"),
+                reader=options.get("reader"), options_path=options.get("options_path"),
+                inputs={"input_hash": h, "batch_options": {k: v for k, v in record.items() if k != "options_text"}},
             )
             r = run.result
-            r.inputs.update({"input_hash": h, "batch_options": {k: v for k, v in options.items() if k != "options_text"}})
-            report = write_analysis_report(r, report_dir, force=True)
+            report = write_analysis_report(r, report_dir, force=True, plots=bool(options.get("plots", True)))
             b = r.breach
             row.update(
                 status="ok", report=str(report), breach_detected=bool(b.detected),

@@ -8,8 +8,6 @@
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
 import math
 import os
@@ -23,22 +21,23 @@ from typing import Any
 
 from ... import __version__
 from ...errors import OptionError
+from ..common import ReaderOptions
 from .discover import Task, discover
 from .executors import Job, check_dask, run_dask, run_local
-from .firing import COLUMNS, Row, analyze_one, empty_row
+from .firing import COLUMNS, Row, analyze_one, empty_row, options_record
 
 __all__ = ["COLUMNS", "FAIL_ON", "EXECUTORS", "BatchRun", "run_batch", "write_summary", "exit_code", "check_fail_on"]
 
-SCHEMA = "srbfdp.batch/1"
 STATUSES = ("ok", "error", "skipped")
 FAIL_ON = {"never": None, "breach": 3, "error": 4}
 EXECUTORS = ("local", "dask")
 
 
 # ---- the batch -------------------------------------------------------------------------------
-@dataclass
+@dataclass(frozen=True)
 class BatchRun:
-    """What :func:`run_batch` did: one row per firing (in path order) and where it wrote."""
+    """What :func:`run_batch` did: one row per firing (in path order) and where it wrote.
+    ``options`` as the firings got them (``reader`` a :class:`ReaderOptions`)."""
 
     root: Path
     out: Path
@@ -82,6 +81,7 @@ def run_batch(
     on_row: Callable[[Row], None] | None = None,
     timeout: float | None = None,
     fn: Callable[..., Row] | None = None,
+    plots: bool = True,
 ) -> BatchRun:
     """Analyse every firing under ``root``; write the reports and ``batch_summary.csv``/``.json``.
 
@@ -113,6 +113,8 @@ def run_batch(
     fn : callable, optional
         The per-firing function (default :func:`analyze_one`): a top-level function of an
         importable module with the signature and contract of :func:`analyze_one`.
+    plots : bool
+        False (``--no-plots``): reports without figures; matplotlib is never imported.
 
     With the local executor every firing runs in a supervised worker process
     (:mod:`srbfdp.commands.batch.pool`): a worker that dies (a signal, the out-of-memory killer) fails
@@ -134,8 +136,10 @@ def run_batch(
     n_procs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if n_procs < 1:
         raise OptionError(f"must be at least 1, got {jobs}", field="--jobs")
-    if method is not None and method not in ("dynamic", "quasi-steady"):
-        raise OptionError(f"unknown method {method!r}; use dynamic or quasi-steady", field="--method")
+    if method is not None:  # before any work, by the analysis' own rule
+        from ...diagnose.analysis import check_method
+
+        check_method(method)
     if timeout is not None and not (float(timeout) > 0 and math.isfinite(float(timeout))):
         raise OptionError(f"must be a positive time, got {timeout:g} s", field="--timeout")
     fn = analyze_one if fn is None else fn
@@ -145,8 +149,10 @@ def run_batch(
     options = {
         "method": method,
         "calibrate_until": calibrate_until,
-        "reader": reader.as_dict() if hasattr(reader, "as_dict") else dict(reader or {}),
+        "reader": reader if isinstance(reader, ReaderOptions) else ReaderOptions(**(reader or {})),
     }
+    if not plots:  # only when off, so that the input hashes of reports with plots stay as they were
+        options["plots"] = False
     if options_path is not None:
         from ...io.options import load_analysis_options
 
@@ -237,28 +243,11 @@ def write_summary(run: BatchRun) -> tuple[Path, Path]:
     Empty CSV cells are missing values; the JSON holds the same rows under ``"rows"`` with the
     run's options, counts and versions.
     """
-    from ...report.summary import json_safe
+    from ...report.batch import batch_summary, batch_summary_csv
 
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(COLUMNS), extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    for r in run.rows:
-        w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
-    _atomic_write(run.summary_csv, buf.getvalue())
-    doc = {
-        "schema": SCHEMA,
-        "root": run.root.as_posix(),
-        "out": run.out.as_posix(),
-        "srbfdp": __version__,
-        "executor": run.executor,
-        "jobs": run.jobs,
-        "options": run.options,
-        "elapsed_s": round(run.elapsed_s, 3),
-        "counts": run.counts(),
-        "columns": list(COLUMNS),
-        "rows": [{k: r.get(k) for k in COLUMNS} for r in run.rows],
-    }
-    _atomic_write(run.summary_json, json.dumps(json_safe(doc), indent=2, allow_nan=False) + "\n")
+    _atomic_write(run.summary_csv, batch_summary_csv(run.rows, COLUMNS))
+    doc = batch_summary(run, COLUMNS, options_record(run.options), __version__)
+    _atomic_write(run.summary_json, json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return run.summary_csv, run.summary_json
 
 

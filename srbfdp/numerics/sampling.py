@@ -1,0 +1,303 @@
+"""Sampled series: the step, Savitzky-Golay smoothing, robust scatter, block means and decimation.
+
+The helpers every part of the core uses on a measured trace, written once:
+
+* :func:`uniform_step`: the sampling step and whether the sampling is uniform;
+* :func:`savgol_smooth`: Savitzky-Golay smoothing or derivative with a window in seconds;
+* :func:`robust_sigma`: 1.4826 MAD;
+* :func:`block_means`: means over consecutive blocks of a given duration inside a mask (the
+  onset detector, the fault mode, the baseline);
+* the decimation rule: :func:`decimate` takes block means of ``factor`` samples (a trailing
+  partial block dropped), :func:`block_length` chooses ``factor`` from a time scale and the
+  step, :func:`block_average_variance_factor` is what block means do to the increment variance
+  of a diffusion (Eq. 12-13). The three analysis decimations use them: Algorithm C's
+  fast-record block means (:func:`srbfdp.diagnose.analysis.decimate_firing`), the windows of
+  ``track`` and ``calibrate`` (:func:`srbfdp.inference.track.choose_decimation`) and the data
+  of the growth-model fits (:func:`srbfdp.prognose.fit_data.decimation_factor`). Each chooses
+  its block from the chamber time for its own reason (stated where it is chosen).
+
+Plot decimation (drawing many points) is another purpose and lives in ``srbfdp.report``.
+No I/O, no physics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from ..errors import InputError
+
+__all__ = ["UNIFORM_RTOL", "uniform_step", "savgol_smooth", "robust_sigma", "block_means", "decimate",
+           "block_length", "block_average_variance_factor"]
+
+#: Default relative tolerance of :func:`uniform_step`: every step within 1 % of the step. [-]
+UNIFORM_RTOL = 0.01
+
+#: Longest Savitzky-Golay window applied directly, in samples (longer ones go on block means).
+_MAX_WINDOW = 201
+
+
+def uniform_step(t, rtol: float = UNIFORM_RTOL, *, require: bool = False) -> tuple[float, bool]:
+    """The sampling step h of a time array and whether the sampling is uniform within ``rtol``.
+
+    Two uses, one rule ("every step within ``rtol`` h of h"):
+
+    * ``require=False`` (the analysis): h is the median step, which a few gaps or repeated
+      samples do not move; ``uniform`` says whether every step is within ``rtol`` h of it (an
+      irregular trace is then resampled by :func:`savgol_smooth`). Nothing is raised.
+    * ``require=True`` (the inference, Eq. 12): the midpoint rule needs one step for all
+      increments, so a series that is not uniform is refused. h is the mean step
+      ``(t_N - t_0)/(N - 1)``, the step whose sum is the span of the increments (for a uniform
+      series it equals the median to rounding); ``uniform`` is then always True.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, increasing. [s]
+    rtol : float
+        Largest relative deviation of any step from h. [-]
+    require : bool
+        Raise instead of reporting a non-uniform (or too short, or not increasing) series.
+
+    Returns
+    -------
+    h : float
+        The step. [s]
+    uniform : bool
+        Every step within ``rtol`` h of h.
+
+    Raises
+    ------
+    InputError
+        With ``require``: fewer than 3 samples, not 1-D, or steps not uniform within ``rtol``
+        or not positive.
+    """
+    t = np.asarray(t, dtype=float)
+    if not require:
+        dt = np.diff(t)
+        h = float(np.median(dt))
+        return h, bool(np.all(np.abs(dt - h) <= rtol * h))
+    if t.ndim != 1 or t.size < 3:
+        raise InputError("need a 1-D time array with at least 3 samples", field="t")
+    dt = np.diff(t)
+    h = (t[-1] - t[0]) / (t.size - 1)
+    if not h > 0 or np.max(np.abs(dt - h)) > rtol * h:
+        raise InputError(
+            f"time steps are not uniform within {rtol:g} (from {dt.min():.6g} to {dt.max():.6g} s);"
+            " resample first", field="t")
+    return float(h), True
+
+
+def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
+    """Savitzky-Golay smoothing (or derivative) of y(t) with a window in seconds.
+
+    Irregular sampling (:func:`uniform_step`) is resampled onto a uniform grid of the median
+    step first and the result interpolated back. A window longer than 201 samples on a long
+    trace is applied to block means (the cost of a direct filter grows as N times the window)
+    and interpolated back. The window is made odd, at least ``order + 3`` samples and at most
+    the trace; a trace shorter than that gets ``np.gradient`` (or itself).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, increasing. [s]
+    y : array_like
+        Samples. [any]
+    window_s : float
+        Window length. [s]
+    order : int
+        Polynomial order. [-]
+    deriv : int
+        Derivative order (0: smoothing). [-]
+
+    Returns
+    -------
+    ndarray
+        Like ``y`` ([y] / s^deriv).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    h, uniform = uniform_step(t)
+    if uniform:
+        tu, yu = t, y
+    else:
+        tu = np.arange(t[0], t[-1] + 0.5 * h, h)
+        yu = np.interp(tu, t, y)
+    n = int(round(window_s / h))
+    if n > _MAX_WINDOW and yu.size >= 4 * _MAX_WINDOW:
+        # a long window on a fast-sampled trace: the same smoothing on block means (the cost of
+        # a direct filter grows as N * window), interpolated back to the samples
+        q = n // (_MAX_WINDOW // 2)
+        m = yu.size // q
+        yc = yu[: m * q].reshape(m, q).mean(axis=1)
+        tc = tu[: m * q].reshape(m, q).mean(axis=1)
+        nc = max(int(round(window_s / (h * q))) | 1, order + 3 if (order + 3) % 2 else order + 4)
+        oc = savgol_filter(yc, min(nc, m if m % 2 else m - 1), order, deriv=deriv, delta=h * q, mode="interp")
+        out = np.interp(tu, tc, oc)
+        return out if uniform else np.interp(t, tu, out)
+    n = max(n | 1, order + 3 if (order + 3) % 2 else order + 4)
+    if n > yu.size:
+        n = yu.size if yu.size % 2 else yu.size - 1
+    if n <= order:
+        out = np.gradient(yu, tu) if deriv else yu
+    else:
+        out = savgol_filter(yu, n, order, deriv=deriv, delta=h, mode="interp")
+    return out if uniform else np.interp(t, tu, out)
+
+
+def robust_sigma(x) -> float:
+    """1.4826 * MAD: the standard deviation of Gaussian samples, robust to outliers.
+
+    Non-finite samples are left out; no finite sample gives 0.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples. [any]
+
+    Returns
+    -------
+    float
+        [as x]
+    """
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(x - np.median(x))))
+
+
+def block_means(t, x, mask, block_s: float):
+    """Means of x over consecutive blocks of ``block_s`` seconds inside ``mask``.
+
+    Blocks start at the first masked sample and are counted in time, so a block holds the
+    masked samples whose time falls in it (irregular sampling and gaps give blocks of unequal
+    count; an empty block is not reported).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times. [s]
+    x : array_like
+        Samples. [any]
+    mask : array_like of bool
+        Samples to use.
+    block_s : float
+        Block length. [s]
+
+    Returns
+    -------
+    t_start, mean : ndarray
+        First masked time in each block [s] and the block's mean [as x].
+    """
+    t = np.asarray(t)[mask]
+    x = np.asarray(x)[mask]
+    if t.size == 0:
+        return np.empty(0), np.empty(0)
+    idx = np.floor((t - t[0]) / block_s).astype(np.int64)
+    starts = np.flatnonzero(np.r_[True, np.diff(idx) != 0])
+    sums = np.add.reduceat(x, starts)
+    counts = np.diff(np.r_[starts, x.size])
+    return t[starts], sums / counts
+
+
+def decimate(t, x, factor: int, *, min_blocks: int = 3):
+    """Block means of ``factor`` consecutive samples: the decimation of the analysis.
+
+    Averaging blocks of n samples divides white sensor-noise variance by n and multiplies the
+    step by n. For the inference (Eq. 12) the sensor noise, which the model does not have,
+    adds ``2 sigma^2 / h`` to the estimate of D and through the Jacobian term biases the drift
+    coefficients; after averaging that bias falls as ``2 sigma^2 / (n^2 h)``. The price:
+
+    * the averaged process is smoother than the true one: the increments of block means of a
+      diffusion have variance ``D H (2 n^2 + 1) / (3 n^2)`` (H = n h), so D comes out low by
+      :func:`block_average_variance_factor` (2/3 for large n). Pass that factor to
+      :func:`srbfdp.inference.bayes.infer` (``increment_variance_factor``) to correct D and,
+      through the Jacobian term, the drift coefficients;
+    * consecutive averaged increments are correlated (lag-1 correlation up to 1/4), so the
+      posterior spread is somewhat too narrow;
+    * the coarser step must still resolve the dynamics (``lambda n h << 1``), and there are n
+      times fewer increments.
+
+    So: pick the smallest n for which ``2 sigma^2 / (n^2 h)`` is small against D.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, shape (N,). [s]
+    x : array_like
+        Samples, shape (N,) or (N, L). [any]
+    factor : int
+        Block length n (1 returns copies). [-]
+    min_blocks : int
+        Fewest blocks accepted (the inference needs a few increments). [-]
+
+    Returns
+    -------
+    t_dec, x_dec : ndarray
+        Block means of t and x; a trailing partial block is dropped. [s], [as x]
+
+    Raises
+    ------
+    InputError
+        If ``factor`` is not a positive integer, the lengths differ, or fewer than
+        ``min_blocks`` blocks remain.
+    """
+    n = int(factor)
+    if n < 1 or n != factor:
+        raise InputError(f"decimation factor must be a positive integer, got {factor!r}",
+                         field="factor")
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if x.shape[0] != t.shape[0]:
+        raise InputError(f"t has {t.shape[0]} samples but x has {x.shape[0]}", field="x")
+    nb = t.shape[0] // n
+    if nb < min_blocks:
+        raise InputError(f"decimation by {n} leaves {nb} samples", field="factor")
+    tb = t[: nb * n].reshape(nb, n).mean(axis=1)
+    xb = x[: nb * n].reshape((nb, n) + x.shape[1:]).mean(axis=1)
+    return tb, xb
+
+
+def block_length(step: float, span: float, *, rounding: str = "floor") -> int:
+    """Block length n [-] of :func:`decimate`: how many ``step`` fit in ``span``, at least 1.
+
+    ``rounding="floor"``: the longest block not longer than ``span``, ``floor(span/step)``;
+    ``"nearest"``: the block closest to it, ``round(span/step)``. ``step`` and ``span`` are in
+    any one unit (seconds, or relaxation times: ``block_length(lambda h, 0.1)`` is the longest
+    block with ``lambda n h <= 0.1``).
+
+    Parameters
+    ----------
+    step : float
+        Sampling step (or the time per block unit). [s or -]
+    span : float
+        Longest (or wanted) block. [same unit]
+    rounding : str
+        ``"floor"`` or ``"nearest"``.
+    """
+    ratio = span / step
+    if rounding == "floor":
+        n = int(np.floor(ratio))
+    elif rounding == "nearest":
+        n = int(round(ratio))
+    else:
+        raise ValueError(f"unknown rounding {rounding!r}")
+    return max(1, n)
+
+
+def block_average_variance_factor(factor: int) -> float:
+    """Ratio E[D_estimated] / D for block means of ``factor`` samples of a diffusion.
+
+    .. math:: \\frac{2 n^2 + 1}{3 n^2}
+
+    (the increments of consecutive block means of a random walk have triangular weights;
+    1 for n = 1, 2/3 for large n).
+
+    Parameters
+    ----------
+    factor : int
+        Block length n. [-]
+    """
+    n = float(factor)
+    return (2.0 * n * n + 1.0) / (3.0 * n * n)
