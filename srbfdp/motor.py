@@ -11,7 +11,6 @@ from typing import Literal
 
 import numpy as np
 
-from .physics.gas import vandenkerckhove
 
 #: Standard reference pressure for burn-rate and ablation laws, 1000 psi. [Pa]
 P_REF_DEFAULT = 6.894757e6
@@ -93,16 +92,6 @@ class Propellant:
     flame_temperature: float | None = None  # T0 [K], needed for heat transfer only
     aluminum_fraction: float = 0.0  # [% by mass], radiation absorption (docs/model.md, Q_R)
     name: str = ""
-
-    @property
-    def Gamma(self) -> float:
-        """Vandenkerckhove function of gamma [-]."""
-        return float(vandenkerckhove(self.gamma))
-
-    @property
-    def rgt0(self) -> float:
-        """R_g T0 = (c* Gamma)^2 [J/kg] (docs/model.md, symbols)."""
-        return (self.cstar * self.Gamma) ** 2
 
 
 @dataclass(frozen=True)

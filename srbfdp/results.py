@@ -25,6 +25,7 @@ class Firing:
     source: str = ""
     columns: dict[str, str] = field(default_factory=dict)  # role -> column name in the file
     units: dict[str, str] = field(default_factory=dict)  # role -> unit as read
+    units_assumed: tuple[str, ...] = ()  # roles whose header named no unit: taken as SI
     flags: np.ndarray | None = None  # bool per sample, True where the reader repaired a value
     notes: tuple[str, ...] = ()
     quality: Any = None  # srbfdp.io.quality.DataQuality: channel health found by the reader

@@ -209,3 +209,45 @@ def to_si(value, dimension: str, *, what: str = "value") -> float:
     except UnitError as exc:
         raise UnitError(f"{what}: {exc.message}") from None
     return scale * number + offset
+
+
+#: role -> dimension of its values
+ROLE_DIMENSION = {"time": "time", "pressure": "pressure", "thrust": "force"}
+
+
+#: units a test engineer's logger writes, per dimension: what a unit mix-up is likely to be
+COMMON_UNITS = {
+    "pressure": ("Pa", "kPa", "MPa", "bar", "psi"),
+    "force": ("N", "kN", "lbf", "kgf"),
+    "time": ("s", "ms", "us"),
+}
+
+
+def unit_guesses(value_si: float, unit_read: str | None, role: str, lo: float, hi: float) -> list[str]:
+    """Units in which a value read as ``unit_read`` (None: SI) would lie in ``[lo, hi]`` (SI), best first.
+
+    The value's raw number is ``value_si`` back in ``unit_read``; each of :data:`COMMON_UNITS`
+    other than the one read is tried, and those that land in the range are returned, the one
+    closest to the range's geometric middle first. Offsets (gauge, degrees) are ignored: this
+    is about orders of magnitude.
+    """
+    import math
+
+    dim = ROLE_DIMENSION[role]
+    try:
+        scale_read = conversion(unit_read, dim)[0] if unit_read else 1.0
+    except UnitError:
+        return []
+    if not (math.isfinite(value_si) and value_si > 0 and scale_read > 0):
+        return []
+    raw = value_si / scale_read
+    mid = math.sqrt(lo * hi)
+    out = []
+    for u in COMMON_UNITS[dim]:
+        scale = conversion(u, dim)[0]
+        if math.isclose(scale, scale_read, rel_tol=1e-9):  # the unit read (psig is psi here)
+            continue
+        v = raw * scale
+        if lo <= v <= hi:
+            out.append((abs(math.log(v / mid)), u))
+    return [u for _, u in sorted(out)]

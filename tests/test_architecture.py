@@ -43,19 +43,7 @@ TOP_LEVEL_MODULES = {"__init__.py", "cli.py", "motor.py", "results.py", "errors.
 
 #: Imports against the layering that are known and not fixed yet, with what is left to do. The
 #: test fails on any other; it is an xfail while one of these is still there.
-PENDING = {
-    ("srbfdp.motor", "srbfdp.physics.gas"):
-        "motor.Propellant.Gamma (and rgt0 through it) call physics.gas.vandenkerckhove: move the two "
-        "derived properties to physics.gas functions of a Propellant and change their call sites in "
-        "model/, inference/, diagnose/ and prognose/",
-    ("srbfdp.diagnose.plausibility", "srbfdp.io.firing"):
-        "diagnose.plausibility reads reader knowledge from io.firing (unit_assumed parses the reader's "
-        "notes, robust_peak): let the reader record on the Firing which units it assumed, and move "
-        "robust_peak to numerics",
-    ("srbfdp.diagnose.plausibility", "srbfdp.io.columns"):
-        "diagnose.plausibility asks io.columns.unit_guesses for the likely unit: move unit_guesses "
-        "(with COMMON_UNITS and ROLE_DIMENSION) to srbfdp.units",
-}
+PENDING: dict[tuple[str, str], str] = {}
 
 
 # ---------------------------------------------------------------------------------------------- graph

@@ -13,6 +13,7 @@ from srbfdp.io.design import load_design
 from srbfdp.model.ldpm import FaultSpec, discharge_factor, simulate, thrust_components
 from srbfdp.motor import Ablation
 from srbfdp.physics.gas import vandenkerckhove
+from srbfdp.physics.gas import rgt0_of
 
 ROOT = Path(__file__).resolve().parents[1]
 REALDATA = ROOT.parent / "shared" / "realdata"
@@ -48,7 +49,7 @@ def test_quasi_steady_limit_at_mid_burn(motor, nominal):
         motor.propellant, burn_rate=motor.propellant.burn_rate.scaled(0.8)))
     for m, s, textbook in ((low, simulate(low, rate=1000), True), (motor, nominal, False)):
         i = np.searchsorted(s.time, 0.5 * s.burnout_s)
-        rho = s.pressure[i] / m.propellant.rgt0
+        rho = s.pressure[i] / rgt0_of(m.propellant)
         p_exact = _qs_pressure_closed_form(m, s.burn_area[i], s.throat_area[i], rho_gas=rho)
         err = s.pressure[i] / p_exact - 1.0
         assert abs(err) < 5e-4, f"with (rho_p - rho): expected < 0.05 %, got {err:.3%}"
@@ -76,7 +77,7 @@ def test_steady_temperature_is_flame_temperature(motor, nominal):
     s = nominal
     i = np.searchsorted(s.time, 0.5 * s.burnout_s)
     rgt = s.pressure[i] / s.density[i]
-    assert rgt == pytest.approx(motor.propellant.rgt0, rel=2e-3)
+    assert rgt == pytest.approx(rgt0_of(motor.propellant), rel=2e-3)
 
 
 def test_blowdown_to_ambient(motor, nominal):

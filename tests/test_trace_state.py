@@ -14,6 +14,7 @@ from srbfdp.errors import InputError
 from srbfdp.model.trace import PAST_WEB, PRESSURE_FLOOR, trace_state
 from srbfdp.motor import Ablation, BurnRateLaw, Grain, Motor, Nozzle, Propellant
 from srbfdp.numerics.sampling import block_length, decimate, uniform_step
+from srbfdp.physics.gas import rgt0_of
 
 A_REF, N_EXP, P_REF = 0.01, 0.35, 6.894757e6  # [m/s], [-], [Pa]
 S0, K_AREA, V0, WEB = 0.05, 1.0, 1.0e-3, 0.02  # [m2], [m2/m], [m3], [m]
@@ -146,7 +147,7 @@ def test_mass_balance_forms():
     motor = make_motor()
     slope = 2.0e6  # [Pa/s]
     p = P0 + slope * T
-    rgt0 = motor.propellant.rgt0
+    rgt0 = rgt0_of(motor.propellant)
     qs = trace_state(T, p, motor, ignition=T[0], method="quasi-steady")
     gen = qs.burn_area * rate(p)
     np.testing.assert_allclose(qs.effective_throat_area, CSTAR * RHO_P * gen / p, rtol=1e-12)

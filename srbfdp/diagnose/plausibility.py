@@ -92,19 +92,18 @@ def _times(r: float) -> str:
 
 
 def _read_as(firing: Firing, role: str) -> str:
-    from ..io.firing import unit_assumed
 
     unit = firing.units.get(role)
     col = firing.columns.get(role)
     name = f"the {role} column {col!r}" if col else f"the {role}"
     if unit is None:
         return name
-    return f"{name}, taken as {unit} (no unit in its header)," if unit_assumed(firing, role) else f"{name}, read in {unit},"
+    return f"{name}, taken as {unit} (no unit in its header)," if role in firing.units_assumed else f"{name}, read in {unit},"
 
 
 def _mixup(value_si: float, firing: Firing, role: str, target: float) -> str:
     """``"the numbers look like kPa read as Pa"`` when a common unit brings the value near ``target``."""
-    from ..io.columns import unit_guesses
+    from ..units import unit_guesses
 
     unit = firing.units.get(role)
     guesses = unit_guesses(value_si, unit, role, target / 3.0, target * 3.0)
@@ -134,7 +133,7 @@ def check_plausibility(firing: Firing, motor: Motor) -> list[str]:
         Pressure or thrust 30x off the design, a clock that looks like milliseconds read as
         seconds (no unit in the header), or a gap of more than a quarter of the burn.
     """
-    from ..io.firing import robust_peak
+    from ..numerics.sampling import robust_peak
 
     t, p = firing.time, firing.pressure
     notes: list[str] = []
@@ -213,7 +212,6 @@ def _thrust_level(firing: Firing, motor: Motor, window, notes: list[str]) -> Non
 
 
 def _time_scale(firing: Firing, motor: Motor, window, notes: list[str]) -> None:
-    from ..io.firing import unit_assumed
     from ..physics.burn import web_from_pressure
 
     t, p = firing.time, firing.pressure
@@ -229,8 +227,8 @@ def _time_scale(firing: Firing, motor: Motor, window, notes: list[str]) -> None:
     expected = duration / r
     what = (f"the burn lasts {_fmt(duration, 's')} on this clock, but at the measured pressure the design's "
             f"burn-rate law burns its {web * 1e3:.3g} mm web in {_fmt(expected, 's')} ({_times(r)} longer)")
-    if unit_assumed(firing, "time"):
-        from ..io.columns import unit_guesses
+    if "time" in firing.units_assumed:
+        from ..units import unit_guesses
 
         guess = (unit_guesses(duration, None, "time", expected / 3.0, expected * 3.0) or ["ms"])[0]
         word = {"ms": "milliseconds", "us": "microseconds"}.get(guess, guess)

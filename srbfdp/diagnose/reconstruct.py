@@ -36,6 +36,7 @@ from ..motor import Baseline, Motor
 from ..numerics.sampling import robust_sigma, savgol_smooth, uniform_step
 from ..physics import burn
 from ..results import Reconstruction
+from ..physics.gas import Gamma_of, rgt0_of
 
 
 @dataclass(frozen=True)
@@ -126,7 +127,7 @@ def derivative_window(motor: Motor, step: float, burn_time: float) -> float:
     that, at least 7 samples, at most 2 % of the burn.
     """
     pr = motor.propellant
-    tau0 = motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * np.sqrt(pr.rgt0))
+    tau0 = motor.grain.initial_free_volume / (Gamma_of(pr) * motor.nozzle.throat_area * np.sqrt(rgt0_of(pr)))
     w = (np.sqrt(12.0) * tau0 * np.sqrt(step)) ** (2.0 / 3.0)
     return float(np.clip(w, 7 * step, max(7 * step, 0.02 * burn_time)))
 

@@ -67,6 +67,7 @@ from ..model.trace import trace_state
 from ..numerics.sampling import block_average_variance_factor, decimate, savgol_smooth, uniform_step
 from .track import burn_terms, choose_decimation, relaxation_rate, sensor_noise_variance
 from ..numerics.threads import one_blas_thread
+from ..physics.gas import Gamma_of
 
 __all__ = ["FiringEvidence", "CalibrationPosterior", "calibrate_firings", "eq20_parameter_model",
            "PRIOR_STD", "WEB_SIGMA", "ABLATION_BASIS_SPEED"]
@@ -202,7 +203,7 @@ def eq20_parameter_model(terms, motor: Motor, t, p, *, rate_scale: float, burnou
         Pressure at burnout. [Pa]
     """
     pr = motor.propellant
-    g, G2, cs, rho = pr.gamma, pr.Gamma ** 2, pr.cstar, pr.density
+    g, G2, cs, rho = pr.gamma, Gamma_of(pr) ** 2, pr.cstar, pr.density
     law = pr.burn_rate
     t = np.asarray(t, dtype=float)
     # the basis throat from the start of the terms' record (their first sample), not the burn's

@@ -27,6 +27,7 @@ from ..model.trace import trace_state
 from ..numerics.sampling import uniform_step
 from ..motor import Motor
 from .models import LinearDriftModel
+from ..physics.gas import Gamma_of, rgt0_of
 
 
 @dataclass(frozen=True)
@@ -115,11 +116,11 @@ def pressure_terms(t, p, motor: Motor, *, ignition: float | None = None, burn_ra
                         zero_after_burnout=zero_after_burnout)
     web, sb, vol = state.web, state.burn_area, state.free_volume
     pr = motor.propellant
-    gain = pr.gamma * pr.Gamma * np.sqrt(pr.rgt0) / vol
+    gain = pr.gamma * Gamma_of(pr) * np.sqrt(rgt0_of(pr)) / vol
     return PressureTerms(
         t=t, gain=gain, burn_area=sb, free_volume=vol,
         throat_area=state.throat_area * (np.interp(web, baseline.web, baseline.correction) if baseline is not None else flow_scale),
-        throat_area0=motor.nozzle.throat_area, gamma=pr.gamma, rgt0=pr.rgt0, density=pr.density,
+        throat_area0=motor.nozzle.throat_area, gamma=pr.gamma, rgt0=rgt0_of(pr), density=pr.density,
         burn_rate_scale=burn_rate_scale, motor=motor,
     )
 

@@ -7,6 +7,7 @@ import numpy as np
 from .. import motor as m
 from ..physics.burn import quasi_steady_pressure
 from ..units import IN2, IN3, INCH, LB, MPA, PSI
+from ..physics.gas import Gamma_of, rgt0_of
 
 
 def design_quasi_steady_pressure(motor: m.Motor, web) -> np.ndarray:
@@ -83,7 +84,7 @@ def describe_design(motor: m.Motor) -> str:
             f"({t.a_ref / INCH:.4g} in/s) x (p / {_p(t.p_ref)})^{t.n:.4g}{rng}"
         )
     L.append(f"  c*                {p.cstar:.1f} m/s ({p.cstar / 0.3048:.0f} ft/s)")
-    L.append(f"  gamma             {p.gamma:.4g}   (Gamma = {p.Gamma:.4f}, R_g T0 = {p.rgt0:.4g} J/kg)")
+    L.append(f"  gamma             {p.gamma:.4g}   (Gamma = {Gamma_of(p):.4f}, R_g T0 = {rgt0_of(p):.4g} J/kg)")
     if p.flame_temperature is not None:
         L.append(f"  flame temperature {p.flame_temperature:.0f} K")
     if p.aluminum_fraction:

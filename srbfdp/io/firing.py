@@ -27,7 +27,9 @@ from ..errors import FiringFileError, OptionError
 from ..results import Firing
 from ..units import SI_UNITS
 from .cleaning import clean_channel, clean_time, find_spikes
-from .columns import GAUGE_UNITS, ROLE_DIMENSION, find_columns, match_columns, unit_guesses
+from ..numerics.sampling import robust_peak
+from ..units import ROLE_DIMENSION, unit_guesses
+from .columns import GAUGE_UNITS, find_columns, match_columns
 from .formats import read_any_table
 from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, numeric_column, to_si_values
 
@@ -49,16 +51,6 @@ MAX_PEAK_THRUST = 50e6
 #: Where a real peak lies, to suggest the unit of a reading beyond the bounds above [SI]: a
 #: propellant needs about 0.5 MPa to burn steadily; the thrust of a small motor is a few N.
 PLAUSIBLE_PEAK = {"pressure": (0.5e6, 70e6), "thrust": (1.0, 16e6)}
-
-
-def robust_peak(x: np.ndarray) -> float:
-    """Largest value of ``x`` that holds for 3 of 5 neighbouring samples (a lone glitch is no peak)."""
-    from scipy import ndimage
-
-    x = np.asarray(x, dtype=np.float64)
-    if x.size < 5:
-        return float(np.nanmax(x)) if x.size else float("nan")
-    return float(np.nanmax(ndimage.median_filter(x, size=5, mode="nearest")))
 
 
 def _unit_read(role: str, unit: str | None, overrides) -> str:
@@ -102,12 +94,6 @@ def _si_text(x: float, role: str) -> str:
         if abs(x) >= scale:
             return f"{x / scale:.3g} {prefix}{unit}"
     return f"{x:.3g} {unit}"
-
-
-def unit_assumed(firing: Firing, role: str) -> bool:
-    """Whether the reader took ``role``'s unit as SI because the header named none (and no option did)."""
-    col = firing.columns.get(role)
-    return col is not None and any(f"{role}: column {col!r} has no unit in its header" in n for n in firing.notes)
 
 
 def _unit_notes(role: str, col: str, unit: str | None, notes: list[str]) -> str:
@@ -277,6 +263,8 @@ def read_firing(
         source=src,
         columns=columns,
         units=units,
+        units_assumed=tuple(r for r, c in columns.items()
+                            if any(f"{r}: column {c!r} has no unit in its header" in n for n in notes)),
         flags=flags if flags.any() else None,
         notes=tuple(notes),
         quality=quality,

@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # pandas is imported where a frame is built (start-up time)
 from ..errors import FiringFileError
 from .limits import MAX_COLUMNS, MAX_HEADER_BYTES, check_regular_file, describe_bytes
 from ..units import conversion
-from .columns import ROLE_DIMENSION
+from ..units import ROLE_DIMENSION
 
 CSV_SUFFIXES = {".csv", ".txt", ".dat", ".tsv"}
 PARQUET_SUFFIXES = {".parquet", ".pq"}
@@ -279,14 +279,8 @@ def _parquet_projected(path: Path, src: str, columns) -> RawTable | None:
         table = pq.read_table(path, columns=[raw[names.index(n)] for n in picked], use_pandas_metadata=False)
         frame = table.to_pandas(split_blocks=True, self_destruct=True)
     except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise FiringFileError(
-            f"not a readable Parquet file ({msg}); it may be truncated or not Parquet at all",
-            source=src,
-        ) from None
-    frame = frame.reset_index(drop=True)
-    frame.columns = [str(c).strip() for c in frame.columns]
-    return RawTable(frame, src, first_line=None, names_in_file=names)
+        raise _unreadable_parquet(exc, src) from None
+    return _parquet_table(frame, src, names)
 
 
 def _read_parquet(path: Path, src: str, columns=None) -> RawTable:
@@ -302,14 +296,20 @@ def _read_parquet(path: Path, src: str, columns=None) -> RawTable:
     try:
         frame = pd.read_parquet(path)
     except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise FiringFileError(
-            f"not a readable Parquet file ({msg}); it may be truncated or not Parquet at all",
-            source=src,
-        ) from None
+        raise _unreadable_parquet(exc, src) from None
+    return _parquet_table(frame, src, None)
+
+
+def _unreadable_parquet(exc: Exception, src: str) -> FiringFileError:
+    msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return FiringFileError(f"not a readable Parquet file ({msg}); it may be truncated or not Parquet at all",
+                           source=src)
+
+
+def _parquet_table(frame, src: str, names) -> RawTable:
     frame = frame.reset_index(drop=True)
     frame.columns = [str(c).strip() for c in frame.columns]
-    return RawTable(frame, src, first_line=None)
+    return RawTable(frame, src, first_line=None, names_in_file=names)
 
 
 def read_table(path, what: str = "firing file", *, columns=None) -> RawTable:

@@ -31,6 +31,7 @@ from scipy.integrate import solve_ivp
 from ..errors import ConvergenceError, OptionError
 from ..motor import FaultSite, Motor
 from ..physics import gas, hole as hole_geom
+from ..physics.gas import Gamma_of, rgt0_of
 
 _STATE = ("rho", "p", "R", "V", "r_t", "R_h", "theta", "m_out")
 IRHO, IP, IR, IV, IRT, IRH, ITH, IMO = range(8)
@@ -126,8 +127,8 @@ class _Rhs:
         self.m = motor
         pr = motor.propellant
         self.gamma = pr.gamma
-        self.Gamma = pr.Gamma
-        self.rgt0 = pr.rgt0
+        self.Gamma = Gamma_of(pr)
+        self.rgt0 = rgt0_of(pr)
         self.rho_p = pr.density
         self.tabs = [(t.a_ref, t.p_ref, t.n, t.p_min) for t in pr.burn_rate.tabs]
         self.web = np.asarray(motor.grain.web, dtype=float)
@@ -252,7 +253,7 @@ class _Rhs:
 def _initial_state(motor: Motor) -> np.ndarray:
     """Chamber full of gas at ambient pressure and 293 K-equivalent density (R_g of the products)."""
     pa = motor.ambient_pressure
-    r_g_t_amb = motor.propellant.rgt0 * 293.15 / (motor.propellant.flame_temperature or 3000.0)
+    r_g_t_amb = rgt0_of(motor.propellant) * 293.15 / (motor.propellant.flame_temperature or 3000.0)
     y = np.zeros(len(_STATE))
     y[IRHO] = pa / r_g_t_amb
     y[IP] = pa
@@ -264,7 +265,7 @@ def _initial_state(motor: Motor) -> np.ndarray:
 def chamber_time_constant(motor: Motor, pressure: float | None = None) -> float:
     """Emptying time tau0 = V / (Gamma s_et sqrt(R_g T0)) [s] (docs/model.md, LDPM)."""
     pr = motor.propellant
-    return motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * math.sqrt(pr.rgt0))
+    return motor.grain.initial_free_volume / (Gamma_of(pr) * motor.nozzle.throat_area * math.sqrt(rgt0_of(pr)))
 
 
 def estimate_burn_time(motor: Motor) -> float:
@@ -467,7 +468,7 @@ def _integrate_sde(rhs: _Rhs, motor: Motor, t_out: np.ndarray, noise: float, see
         motor.grain.area, motor.nozzle.throat_area, motor.propellant.burn_rate, motor.propellant.density,
         motor.propellant.cstar)))
     sigma_p = noise * p_qs / math.sqrt(tau)  # [Pa / s^0.5]
-    sigma_rho = sigma_p / motor.propellant.rgt0
+    sigma_rho = sigma_p / rgt0_of(motor.propellant)
     y = _initial_state(motor)
     out = np.empty((t_out.size, y.size))
     out[0] = y

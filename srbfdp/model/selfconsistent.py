@@ -31,6 +31,7 @@ from ..physics import ablation, burn
 from ..physics.burn import cumtrapz
 from ..physics import hole as hole_geom
 from .ldpm import FaultSpec, SimulationResult, estimate_burn_time, thrust_components
+from ..physics.gas import rgt0_of
 
 
 def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
@@ -57,7 +58,7 @@ def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
         t_s = np.full_like(t, metal.initial_temperature)
         for _ in range(3):  # the wall temperature enters the flux: a short inner fixed point
             d_h = hole_geom.hydraulic_diameter(site, np.maximum(r_prev, fault.initial_radius))
-            q = heat.convective_flux(p, t_s, d_h, pr.gamma, pr.rgt0, pr.flame_temperature, recovery=fault.recovery)
+            q = heat.convective_flux(p, t_s, d_h, pr.gamma, rgt0_of(pr), pr.flame_temperature, recovery=fault.recovery)
             q = q + heat.radiative_flux(p, pr.flame_temperature, t_s, pr.aluminum_fraction)
             rate = heat.wall_heating_rate(q, metal)
             theta = np.zeros_like(t)
@@ -78,7 +79,7 @@ def _hole_radius(t, p, fault: FaultSpec, motor: Motor, r_prev):
         metal = motor.case.metal
         pr = motor.propellant
         d_h = hole_geom.hydraulic_diameter(site, np.maximum(r_prev, fault.initial_radius))
-        q = heat.convective_flux(p, metal.melting_point, d_h, pr.gamma, pr.rgt0, pr.flame_temperature,
+        q = heat.convective_flux(p, metal.melting_point, d_h, pr.gamma, rgt0_of(pr), pr.flame_temperature,
                                  recovery=fault.recovery)
         q = q + heat.radiative_flux(p, pr.flame_temperature, metal.melting_point, pr.aluminum_fraction)
         speed = heat.erosion_speed(q, metal)
@@ -158,7 +159,7 @@ def simulate_self_consistent(
         )
     burnout_idx = np.flatnonzero(~burning)
     burnout = float(t[burnout_idx[0]]) if burnout_idx.size else None
-    rho = p / pr.rgt0
+    rho = p / rgt0_of(pr)
     s_et = s_t + s_h
     mdot = np.where(burning, p * s_et / pr.cstar, 0.0)
     f_noz, f_hole, f_cell = thrust_components(motor, p, s_t, s_h, fault.site if fault else None)

@@ -63,6 +63,7 @@ from ..motor import Ablation, BurnRateLaw, Motor
 from ..numerics.sampling import savgol_smooth, uniform_step
 from ..physics import ablation as _ablation_law
 from ..physics import burn
+from ..physics.gas import rgt0_of
 
 __all__ = ["TraceState", "trace_state", "PRESSURE_FLOOR", "PAST_WEB", "ORIGINS"]
 
@@ -229,5 +230,5 @@ def _mass_balance(motor: Motor, p, burn_area, rb, free_volume, dpdt, method: str
     if method != "dynamic":
         raise ValueError(f"unknown method {method!r}")
     k = pr.gamma if kappa is None else kappa
-    rho = p / pr.rgt0
-    return pr.cstar * ((pr.density - rho) * gen - free_volume / (k * pr.rgt0) * dpdt) / p
+    rho = p / rgt0_of(pr)
+    return pr.cstar * ((pr.density - rho) * gen - free_volume / (k * rgt0_of(pr)) * dpdt) / p

@@ -23,7 +23,6 @@ No I/O, no physics.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from ..errors import InputError
 
@@ -132,6 +131,8 @@ def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
         yc = yu[: m * q].reshape(m, q).mean(axis=1)
         tc = tu[: m * q].reshape(m, q).mean(axis=1)
         nc = max(int(round(window_s / (h * q))) | 1, order + 3 if (order + 3) % 2 else order + 4)
+        from scipy.signal import savgol_filter  # scipy.signal is slow to import: only when smoothing
+
         oc = savgol_filter(yc, min(nc, m if m % 2 else m - 1), order, deriv=deriv, delta=h * q, mode="interp")
         out = np.interp(tu, tc, oc)
         return out if uniform else np.interp(t, tu, out)
@@ -141,6 +142,8 @@ def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
     if n <= order:
         out = np.gradient(yu, tu) if deriv else yu
     else:
+        from scipy.signal import savgol_filter
+
         out = savgol_filter(yu, n, order, deriv=deriv, delta=h, mode="interp")
     return out if uniform else np.interp(t, tu, out)
 
@@ -301,3 +304,13 @@ def block_average_variance_factor(factor: int) -> float:
     """
     n = float(factor)
     return (2.0 * n * n + 1.0) / (3.0 * n * n)
+
+
+def robust_peak(x: np.ndarray) -> float:
+    """Largest value of ``x`` that holds for 3 of 5 neighbouring samples (a lone glitch is no peak)."""
+    from scipy import ndimage
+
+    x = np.asarray(x, dtype=np.float64)
+    if x.size < 5:
+        return float(np.nanmax(x)) if x.size else float("nan")
+    return float(np.nanmax(ndimage.median_filter(x, size=5, mode="nearest")))

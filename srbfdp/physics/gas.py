@@ -471,3 +471,13 @@ def mass_flow_from_density(pressure, density, area, gamma):
     p = np.maximum(np.asarray(pressure, dtype=float), 0.0)
     rho = np.maximum(np.asarray(density, dtype=float), 0.0)
     return vandenkerckhove(gamma) * np.asarray(area, dtype=float) * np.sqrt(p * rho)
+
+
+def Gamma_of(propellant) -> float:
+    """Vandenkerckhove function of a propellant's gamma, Gamma(gamma) [-] (docs/model.md, symbols)."""
+    return float(vandenkerckhove(propellant.gamma))
+
+
+def rgt0_of(propellant) -> float:
+    """R_g T0 = (c* Gamma)^2 of a propellant [J/kg] (docs/model.md, symbols)."""
+    return (propellant.cstar * Gamma_of(propellant)) ** 2

@@ -34,6 +34,7 @@ import numpy as np
 from ..inference.pressure_sde import PressureTerms
 from ..motor import Motor
 from ..numerics.sampling import block_length, decimate, savgol_smooth, uniform_step
+from ..physics.gas import Gamma_of, rgt0_of
 
 __all__ = ["FitData", "decimation_factor", "COOLING_WINDOW_S", "cooling_factor", "prepare", "batch_log_likelihood"]
 
@@ -72,7 +73,7 @@ def decimation_factor(motor: Motor, h: float) -> int:
     anti-correlated differences would overstate the noise of the slow growth parameters.
     """
     pr = motor.propellant
-    tau0 = motor.grain.initial_free_volume / (pr.Gamma * motor.nozzle.throat_area * math.sqrt(pr.rgt0))
+    tau0 = motor.grain.initial_free_volume / (Gamma_of(pr) * motor.nozzle.throat_area * math.sqrt(rgt0_of(pr)))
     n_b = float(pr.burn_rate.tabs[0].n)
     return block_length(h, tau0 / (1.0 - n_b), rounding="nearest")
 

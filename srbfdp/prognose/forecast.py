@@ -42,6 +42,7 @@ import numpy as np
 from ..motor import FaultSite, Motor
 from ..physics import hole as hole_geom
 from .growth import PhysicalGrowth
+from ..physics.gas import Gamma_of, rgt0_of
 
 __all__ = ["StartState", "Forecast", "forecast", "quantiles", "QUANTILES"]
 
@@ -96,8 +97,8 @@ def quantiles(x, axis=0) -> np.ndarray:
 def _qs_pressure(motor: Motor, sb, s_et, p_guess, f_a, n_iter=6):
     """Quasi-steady Eq. 20 (module docstring), Newton on ln p, vectorised. [Pa]"""
     pr = motor.propellant
-    rgt0 = pr.rgt0
-    c1 = pr.Gamma * math.sqrt(rgt0)
+    rgt0 = rgt0_of(pr)
+    c1 = Gamma_of(pr) * math.sqrt(rgt0)
     law = pr.burn_rate
     x = np.log(np.maximum(p_guess, motor.ambient_pressure))
     burning = sb > 0
@@ -117,13 +118,13 @@ def _qs_pressure(motor: Motor, sb, s_et, p_guess, f_a, n_iter=6):
 def _lag(motor: Motor, sb, s_et, p, R, f_a):
     """[1 + (gamma-1)/2 ...]/lambda of the lag correction (module docstring). [s]"""
     pr = motor.propellant
-    c1 = pr.Gamma * math.sqrt(pr.rgt0)
+    c1 = Gamma_of(pr) * math.sqrt(rgt0_of(pr))
     rb = f_a * pr.burn_rate.rate(p)
     n = pr.burn_rate.exponent(p)
     V = motor.grain.free_volume(np.minimum(R, motor.grain.web_thickness))
     gen = np.maximum(sb * rb, 1e-300)
-    lam = pr.gamma / V * (c1 * s_et + sb * rb - sb * (pr.density * pr.rgt0 - p) * n * rb / p)
-    bracket = 1.0 + 0.5 * (pr.gamma - 1.0) * c1 * s_et * p / (pr.density * pr.rgt0 * gen)
+    lam = pr.gamma / V * (c1 * s_et + sb * rb - sb * (pr.density * rgt0_of(pr) - p) * n * rb / p)
+    bracket = 1.0 + 0.5 * (pr.gamma - 1.0) * c1 * s_et * p / (pr.density * rgt0_of(pr) * gen)
     return np.where(sb > 0, bracket / np.maximum(lam, 1e-9), 0.0)
 
 

@@ -54,6 +54,7 @@ import numpy as np
 
 from ..motor import FaultSite, Motor
 from ..physics import hole as hole_geom
+from ..physics.gas import rgt0_of
 
 __all__ = [
     "POLYNOMIAL_ORDERS",
@@ -305,6 +306,6 @@ def radiative_share(motor: Motor, site: FaultSite, pressure: float) -> float:
         return 0.0
     r = motor.nozzle.throat_radius
     dh = 2.0 * r if site.geometry == "circular" else float(hole_geom.hydraulic_diameter(site, r))
-    qc = float(heat.convective_flux(pressure, metal.melting_point, dh, pr.gamma, pr.rgt0, pr.flame_temperature))
+    qc = float(heat.convective_flux(pressure, metal.melting_point, dh, pr.gamma, rgt0_of(pr), pr.flame_temperature))
     qr = float(heat.radiative_flux(pressure, pr.flame_temperature, metal.melting_point, pr.aluminum_fraction))
     return max(qr / qc, 0.0) if qc > 0 else 0.0

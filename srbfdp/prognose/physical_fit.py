@@ -29,6 +29,7 @@ from ..motor import Motor
 from .fit_data import FitData, batch_log_likelihood
 from .growth import PhysicalGrowth
 from .growth_posterior import GrowthPosterior, chol_psd
+from ..physics.gas import rgt0_of
 
 __all__ = ["PhysicalPrior", "physical_prior", "hole_area_on_data", "log_posterior", "fit_physical",
            "importance_correct", "grid_posterior"]
@@ -76,7 +77,7 @@ def physical_prior(motor: Motor, model: PhysicalGrowth, window: tuple[float, flo
     if metal is not None and pr.flame_temperature:
         def flux(p, t_wall, r):
             dh = float(hole_geom.hydraulic_diameter(model.site, r))
-            return float(heat.convective_flux(p, t_wall, dh, pr.gamma, pr.rgt0, pr.flame_temperature)
+            return float(heat.convective_flux(p, t_wall, dh, pr.gamma, rgt0_of(pr), pr.flame_temperature)
                          + heat.radiative_flux(p, pr.flame_temperature, t_wall, pr.aluminum_fraction))
 
         q_d = flux(onset_pressure, 0.5 * (metal.initial_temperature + metal.melting_point), r0m)
