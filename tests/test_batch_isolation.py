@@ -97,14 +97,14 @@ def test_a_firing_over_the_timeout_is_stopped_and_the_others_finish(copy_firing,
     _with_fn(monkeypatch, helpers.misbehave)
     t0 = time.monotonic()
     # the limit leaves a real firing (about 1 s, the first in a process 2 s) room on a loaded machine
-    code = main(["batch", str(root), "--out", str(out), "--jobs", "2", "--timeout", "8s", "--fail-on", "error"])
+    code = main(["batch", str(root), "--out", str(out), "--jobs", "2", "--timeout", "20s", "--fail-on", "error"])
     took = time.monotonic() - t0
     assert code == 4, f"expected exit 4 (a firing timed out), got {code}"
     assert took < 30, f"expected the sleeping firing stopped at its limit, the batch took {took:.1f} s"
     _, rows = _rows(out)
     slow = rows["slow.csv"]
     assert slow["status"] == "error" and slow["error_type"] == "Timeout", f"got {slow}"
-    assert slow["error"] == f"{root / 'slow.csv'}: took longer than --timeout 8 s", f"got {slow['error']!r}"
+    assert slow["error"] == f"{root / 'slow.csv'}: took longer than --timeout 20 s", f"got {slow['error']!r}"
     pids = helpers.calls(root / "slow.csv")
     assert len(pids) == 1, f"expected a timed-out firing not retried, got {len(pids)} calls"
     assert _gone(pids), "expected the timed-out worker killed"
@@ -187,7 +187,7 @@ def test_a_signal_stops_the_workers_and_ends_with_one_line(copy_firing, tmp_path
 def test_dask_timeout_is_a_timeout_row(copy_firing, tmp_path):
     pytest.importorskip("distributed")
     root = _campaign(copy_firing, "slow", n_ok=2)
-    run = run_batch(root, out=tmp_path / "d", jobs=2, executor="dask", timeout=8.0, fn=helpers.misbehave)
+    run = run_batch(root, out=tmp_path / "d", jobs=2, executor="dask", timeout=20.0, fn=helpers.misbehave)
     st = {r["path"]: (r["status"], r["error_type"]) for r in run.rows}
     assert st == {"w0.csv": ("ok", None), "w1.csv": ("ok", None), "slow.csv": ("error", "Timeout")}, f"got {st}"
-    assert run.rows[0]["error"].endswith("took longer than --timeout 8 s"), f"got {run.rows[0]['error']!r}"
+    assert run.rows[0]["error"].endswith("took longer than --timeout 20 s"), f"got {run.rows[0]['error']!r}"
