@@ -83,7 +83,7 @@ def check_output_path(
     """
     raw = os.fspath(out)
     if not raw.strip() or raw.strip() in (".", "./"):
-        raise OutputError(f"{what} is {'empty' if not raw.strip() else 'the working folder'}; "
+        raise OutputError(f"{'the path is empty' if not raw.strip() else f'{raw} is the working folder'}; "
                           "name a folder of its own, e.g. reports/<firing>", field=what)
     target = _real(raw)
     cwd = _real(os.getcwd())
