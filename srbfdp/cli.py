@@ -256,6 +256,7 @@ def analyze(
 def batch(
     directory: Annotated[Path, typer.Argument(help="Folder of firings (searched recursively), each with its design beside it.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Reports and batch_summary.csv/.json go here.")] = Path("reports"),
+    motor: Annotated[Optional[Path], typer.Option("--motor", "-m", help="Design for every firing that has none beside it (a design beside a firing wins).")] = None,
     jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", help="Parallel processes (or dask workers). Default: the cores.")] = None,
     fail_on: Annotated[str, typer.Option("--fail-on", help="breach: exit 3 on a breach (4 on a failed firing); error: exit 4 on a failed firing; never.")] = "never",
     force: Annotated[bool, typer.Option("--force", help="Analyse again even firings whose inputs did not change.")] = False,
@@ -288,7 +289,7 @@ def batch(
             run = run_batch(
                 directory, out=out, jobs=jobs, executor=executor, scheduler=scheduler, force=force, method=method,
                 calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, options_path=options,
-                on_start=shown.start, on_row=shown.row, timeout=limit, plots=not no_plots,
+                on_start=shown.start, on_row=shown.row, timeout=limit, plots=not no_plots, motor=motor,
             )
     except KeyboardInterrupt:  # typer turns it into a silent Exit(130): say it here, once
         print("srbfdp: interrupted; the batch's workers were stopped", file=sys.stderr)
@@ -332,8 +333,8 @@ def track(
 @app.command()
 def calibrate(
     firings: Annotated[list[Path], typer.Argument(help="Nominal firing file(s) of the same motor.")],
-    motor: Annotated[Path, typer.Option("--motor", "-m", help="Motor design to calibrate (.yaml or .ric).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Calibrated design to write (.yaml).")],
+    motor: Annotated[Optional[Path], typer.Option("--motor", "-m", help="Motor design to calibrate (.yaml or .ric). Default: the design beside the first firing.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing design file.")] = False,
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
@@ -501,7 +502,7 @@ FLAGS: dict[str, dict[str, str]] = {
         "thrust noise": "--thrust-noise", "process noise": "--process-noise", "solver": "--solver",
     },
     "analyze": {"analysis method": "--method", "calibration end": "--calibrate-until"},
-    "batch": {"analysis method": "--method", "calibration end": "--calibrate-until"},
+    "batch": {"analysis method": "--method", "calibration end": "--calibrate-until", "design": "--motor"},
     "track": {"window": "--window"},
     "predict": {
         "cut-off time": "--at", "horizon": "--horizon", "forecast end": "--to", "growth model": "--model",

@@ -47,7 +47,7 @@ def calibration_text(post) -> str:
     return "\n".join(lines)
 
 
-def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
+def run_calibrate(firing_paths, *, motor_path=None, out=None, force: bool = False,
                   reader: ReaderOptions | None = None, allow_anomalous: bool = False) -> CalibrateRun:
     """``srbfdp calibrate``: posterior of the nominal parameters; writes the calibrated design YAML.
 
@@ -55,8 +55,8 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
     ----------
     firing_paths : list of path
         Nominal firings of the same motor design.
-    motor_path : path
-        The design to calibrate (.yaml or .ric).
+    motor_path : path, optional
+        The design to calibrate (.yaml or .ric); default the one beside the first firing.
     out : path, optional
         Calibrated design (.yaml); nothing is written without it.
     allow_anomalous : bool
@@ -69,6 +69,10 @@ def run_calibrate(firing_paths, *, motor_path, out=None, force: bool = False,
     paths = [Path(p) for p in firing_paths]
     if not paths:
         raise OptionError("give at least one nominal firing", field="FIRING")
+    if motor_path is None:
+        from .common import beside_design
+
+        motor_path = beside_design(paths[0])
     if out is not None:
         out = Path(out)
         if out.suffix.lower() not in (".yaml", ".yml"):

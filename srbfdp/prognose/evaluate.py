@@ -35,17 +35,23 @@ def evaluate(pred, full: AnalysisResult, firing: Firing) -> dict[str, Any]:
     """
     if firing.time[-1] < pred.to_s - 1e-9:
         return {"available": False, "reason": f"the data end at {firing.time[-1]:.3f} s, before the horizon"}
-    truth, why = reconstructed_truth(full, pred.to_s)
-    if truth is None:
-        return {"available": False, "reason": why}
+    b = full.breach
+    if not b.detected or (b.onset_s is not None and b.onset_s > pred.to_s):
+        # no breach by the horizon: the truth is no hole, not the reconstruction's noise there
+        truth, source = 0.0, ("no breach in the whole trace (analyze): no hole" if not b.detected
+                              else f"the breach of the whole trace begins at {b.onset_s:.3f} s, after the horizon: no hole")
+    else:
+        truth, why = reconstructed_truth(full, pred.to_s)
+        if truth is None:
+            return {"available": False, "reason": why}
+        source = f"Algorithm C reconstruction of the whole trace (analyze), median over +-{TRUTH_HALF_WINDOW_S:g} s"
     q = pred.forecast.at_to()
     sel = np.abs(firing.time - pred.to_s) <= TRUTH_HALF_WINDOW_S
     p_meas = float(np.median(firing.pressure[sel])) if sel.any() else None
     qp = np.quantile(pred.forecast.pressure_at_to, (0.05, 0.5, 0.95))
     ev = {
         "available": True,
-        "truth": "Algorithm C reconstruction of the whole trace (analyze), median over "
-                 f"+-{TRUTH_HALF_WINDOW_S:g} s",
+        "truth": source,
         "hole_area_truth_m2": truth,
         "relative_error": scoring.relative_error(q["p50"], truth) if truth > 0 else None,
         "absolute_error_m2": q["p50"] - truth,

@@ -75,7 +75,7 @@ def _same(a: Path, b: Path | None) -> bool:
         return a.resolve() == b.resolve()
 
 
-def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
+def discover(root: str | Path, out: str | Path | None = None, motor: str | Path | None = None) -> list[Task]:
     """Every firing under ``root`` (recursively), paired with its beside-design, sorted by path.
 
     Skipped: hidden files and folders, ``*.truth.csv``/``.parquet``, files named like report
@@ -90,6 +90,9 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
         The batch folder.
     out : path, optional
         The batch's output folder; when it lies inside ``root`` it is not searched.
+    motor : path, optional
+        The design of every firing that has none beside it (``--motor``); a design beside a
+        firing still wins, so a mixed campaign keeps each motor's own.
 
     Raises
     ------
@@ -135,6 +138,9 @@ def discover(root: str | Path, out: str | Path | None = None) -> list[Task]:
         try:
             design, err = beside_design(lookup), None
         except DesignError as exc:
+            if motor is not None:
+                tasks.append(Task(path=p, rel=rel, name=name, design=Path(motor)))
+                continue
             design, err = None, DesignError(exc.message.replace(lookup.name, p_design.name) if lookup != p_design else exc.message,
                                             source=str(p), field=exc.field).one_line()
         tasks.append(Task(path=p, rel=rel, name=name, design=design, design_error=err))

@@ -82,6 +82,7 @@ def run_batch(
     timeout: float | None = None,
     fn: Callable[..., Row] | None = None,
     plots: bool = True,
+    motor: str | Path | None = None,
 ) -> BatchRun:
     """Analyse every firing under ``root``; write the reports and ``batch_summary.csv``/``.json``.
 
@@ -110,6 +111,8 @@ def run_batch(
     timeout : float, optional
         Time limit of one firing [s] (default: none). A firing over it is stopped and is a row
         with status ``error`` and ``error_type`` ``Timeout``; it is not retried.
+    motor : path, optional
+        The design of every firing without one beside it (``--motor``).
     fn : callable, optional
         The per-firing function (default :func:`analyze_one`): a top-level function of an
         importable module with the signature and contract of :func:`analyze_one`.
@@ -163,10 +166,12 @@ def run_batch(
 
     # the out folder holds many reports: it may not be the campaign folder, the working folder
     # or an ancestor of either (inside the campaign is fine: discovery skips it)
-    check_output_path(out, inputs=[root, options_path])
+    check_output_path(out, inputs=[root, options_path, motor])
     for summary in (out / "batch_summary.csv", out / "batch_summary.json"):
         check_file_target(summary, force=True)  # only the summaries an earlier batch wrote are replaced
-    tasks = discover(root, out)
+    if motor is not None and not Path(motor).is_file():
+        raise OptionError("design file not found; check the path", source=str(motor), field="design")
+    tasks = discover(root, out, motor)
     if on_start is not None:
         on_start(tasks)
     rows: dict[str, Row] = {}
