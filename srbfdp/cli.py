@@ -313,6 +313,7 @@ def track(
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
     sheet: SheetOpt = None,
     rate: RateOpt = None,
+    resample: Annotated[bool, typer.Option("--resample", help="Interpolate an irregularly sampled trace onto its median step first.")] = False,
 ):
     """Follow the effective throat area and the noise intensity window by window; find abrupt changes.
 
@@ -323,7 +324,8 @@ def track(
     from .commands.track import run_track
 
     reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
-    run = run_track(firing, motor_path=motor, out=out, window=parse_time(window, "--window"), force=force, reader=reader)
+    run = run_track(firing, motor_path=motor, out=out, window=parse_time(window, "--window"), force=force, reader=reader,
+                    resample=resample)
     r = run.result
     ch = ", ".join(f"{t:.3f} s" for t in r.changes) or "none"
     _console().print(f"{r.time.size} windows of {r.window:g} s, step {r.step * 1e3:.3g} ms x{r.decimation}; "
@@ -503,7 +505,7 @@ FLAGS: dict[str, dict[str, str]] = {
     },
     "analyze": {"analysis method": "--method", "calibration end": "--calibrate-until"},
     "batch": {"analysis method": "--method", "calibration end": "--calibrate-until", "design": "--motor"},
-    "track": {"window": "--window"},
+    "track": {"window": "--window", "resample": "--resample"},
     "predict": {
         "cut-off time": "--at", "horizon": "--horizon", "forecast end": "--to", "growth model": "--model",
         "samples": "--samples", "replay step": "--replay",

@@ -44,3 +44,23 @@ def test_predict_on_a_nominal_firing_scores_against_no_hole(capsys, tmp_path, mo
     ev = json.loads((tmp_path / "reports" / "nominal-predict" / "summary.json").read_text())["prediction"]["evaluation"]
     assert ev["available"] and ev["hole_area_truth_m2"] == 0.0, ev
     assert ev["truth"].startswith("no breach in the whole trace"), ev["truth"]
+
+
+def test_track_resamples_an_irregular_trace_when_asked(capsys, tmp_path, monkeypatch, small_firing, demo_design):
+    """track refused irregular sampling with "resample first" and offered no way to do it."""
+    import numpy as np
+
+    frame = small_firing.frame.copy()
+    rng = np.random.default_rng(3)
+    h = float(np.median(np.diff(frame["time_s"])))
+    frame["time_s"] = frame["time_s"] + rng.uniform(-0.2, 0.2, len(frame)) * h  # 20 % clock jitter, still increasing
+    path = tmp_path / "jitter.csv"
+    frame.to_csv(path, index=False)
+    monkeypatch.chdir(tmp_path)
+    rc = main(["track", str(path), "--motor", str(demo_design)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--resample" in err and "not uniform" in err, err
+    rc = main(["track", str(path), "--motor", str(demo_design), "--resample"])
+    assert rc == 0, capsys.readouterr().err
+    summary = json.loads((tmp_path / "reports" / "jitter-track" / "summary.json").read_text())
+    assert "median step" in summary["inputs"]["resampled"], summary["inputs"]

@@ -6,6 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from ..errors import OptionError
+from ..numerics.sampling import uniform_step
 from ..report.track import track_summary, track_table
 from .common import ReaderOptions, beside_design, check_target, default_report_dir, load_motor, read
 
@@ -18,7 +22,7 @@ class TrackRun:
 
 
 def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, force: bool = False,
-              reader: ReaderOptions | None = None, write: bool = True) -> TrackRun:
+              reader: ReaderOptions | None = None, write: bool = True, resample: bool = False) -> TrackRun:
     """``srbfdp track``: read a firing and its design, track s_et and D, write the report folder.
 
     Parameters
@@ -31,6 +35,10 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
         Report folder; default ``reports/<stem>-track/``.
     window : float
         Window length. [s]
+    resample : bool
+        Interpolate an irregularly sampled trace linearly onto its median step first (the
+        dynamical inference of Eq. 13-16 needs uniform increments); without it such a trace is
+        refused.
     """
     from ..inference.track import check_window, track
 
@@ -41,9 +49,20 @@ def run_track(firing_path, *, motor_path=None, out=None, window: float = 0.1, fo
         check_target(out_dir, force, "track", inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path])
     motor = load_motor(mpath)
     firing = read(firing_path, reader, motor.ambient_pressure)
-    result = track(firing.time, firing.pressure, motor, window=window)
-    summary = track_summary(result, str(firing_path), motor, inputs={
-        "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict()})
+    t, p = firing.time, firing.pressure
+    inputs = {"firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict()}
+    h, uniform = uniform_step(t)
+    if not uniform:
+        if not resample:
+            raise OptionError(f"the time steps are not uniform (from {np.diff(t).min():.6g} to {np.diff(t).max():.6g} s); "
+                              f"pass --resample to interpolate onto the median step ({h:.6g} s)",
+                              source=str(firing_path), field="time")
+        t_u = t[0] + h * np.arange(int(np.floor((t[-1] - t[0]) / h)) + 1)
+        p = np.interp(t_u, t, p)
+        t = t_u
+        inputs["resampled"] = f"linear interpolation onto the median step {h:.6g} s ({t.size} samples)"
+    result = track(t, p, motor, window=window)
+    summary = track_summary(result, str(firing_path), motor, inputs=inputs)
     report = None
     if write:
         from ..report.html import render_html
