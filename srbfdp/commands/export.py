@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import FiringFileError, OptionError
 from ..io.eng import DEFAULT_MAX_POINTS, EngHeader, eng_curve, format_eng, read_eng
+from ..numerics.sampling import trapezoid
 from .common import ReaderOptions, beside_design, firing_stem, load_motor, read
 
 __all__ = ["ExportRun", "export_eng"]
@@ -32,11 +33,6 @@ class ExportRun:
     impulse_trace_Ns: float
     impulse_written_Ns: float
     notes: tuple[str, ...] = ()
-
-
-def _trapz(y, t) -> float:
-    y, t = np.asarray(y, float), np.asarray(t, float)
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if t.size > 1 else 0.0
 
 
 def _positive(value, option: str) -> float | None:
@@ -123,8 +119,8 @@ def export_eng(
         notes.append("total mass taken as the propellant mass (the hardware mass is not in the design): "
                      "give --total-mass")
     pt, pf = eng_curve(t, f, max_points=max_points)
-    trace_I = _trapz(np.clip(np.asarray(f, float), 0, None), t)
-    written_I = _trapz(np.concatenate(([0.0], pf)), np.concatenate(([0.0], pt)))
+    trace_I = trapezoid(np.clip(np.asarray(f, float), 0, None), t)
+    written_I = trapezoid(np.concatenate(([0.0], pf)), np.concatenate(([0.0], pt)))
     comments = (f"{header.name}: thrust curve written by srbfdp export from {fp.name} ({src} thrust)",
                 f"{pt.size} points; total impulse {written_I:.1f} N s; peak {pf.max():.1f} N",
                 *(notes if src != "eng" else ()))

@@ -37,6 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..numerics.sampling import trapezoid, window_integral
+
 __all__ = ["G0", "Ballistics", "ballistic_figures", "format_ballistics", "motor_class", "propellant_mass",
            "tangent_bisector_burnout", "analysis_ballistics"]
 
@@ -125,18 +127,6 @@ def _crossings(t: np.ndarray, x: np.ndarray, level: float) -> tuple[float | None
         # x[i1] >= level > x[i1 + 1]: interpolate on the decreasing segment
         t_off = float(np.interp(level, [x[i1 + 1], x[i1]], [t[i1 + 1], t[i1]]))
     return t_on, t_off
-
-
-def _trapz(y: np.ndarray, t: np.ndarray) -> float:
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if t.size > 1 else 0.0
-
-
-def _window(t: np.ndarray, y: np.ndarray, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
-    """Samples of y on [a, b] with the ends interpolated, for exact partial integrals."""
-    inner = (t > a) & (t < b)
-    tt = np.concatenate(([a], t[inner], [b]))
-    yy = np.concatenate(([np.interp(a, t, y)], y[inner], [np.interp(b, t, y)]))
-    return tt, yy
 
 
 def _line_fit(t: np.ndarray, x: np.ndarray) -> tuple[float, float] | None:
@@ -288,16 +278,14 @@ def ballistic_figures(
     p_int = a_p = None
     pa = p + float(ambient)  # the absolute chamber pressure drives the flow (m_dot = p A_t / c*)
     if action and action > 0:
-        tw, pw = _window(t, pa, t_on, t_off)
-        p_int = _trapz(pw, tw)
+        p_int = window_integral(t, pa, t_on, t_off)
         a_p = p_int / action
     I = I_a = F_avg = F_max = None
     if f is not None:
-        I = _trapz(f, t)
+        I = trapezoid(f, t)
         F_max = float(np.max(f))
         if action and action > 0:
-            tw, fw = _window(t, f, t_on, t_off)
-            I_a = _trapz(fw, tw)
+            I_a = window_integral(t, f, t_on, t_off)
             F_avg = I_a / action
     cstar = cf = isp = None
     mp = propellant_mass_kg if propellant_mass_kg and propellant_mass_kg > 0 else None

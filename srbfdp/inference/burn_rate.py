@@ -71,6 +71,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..motor import BurnRateLaw, BurnRateTab, Grain
+from ..numerics.sampling import window_integral
 
 __all__ = [
     "BurnTimes", "RatePoint", "PowerLawSegment", "BurnRateFit", "burn_times", "web_point",
@@ -268,21 +269,13 @@ def burn_times(time, pressure, ambient_pressure: float = 101325.0, source: str =
                      action_end_s=float(t[i_end]), peak_gauge_pa=pk)
 
 
-def _integral(t, p, t0, t1):
-    """integral_{t0}^{t1} p dt by the trapezoid rule on the samples, ends interpolated."""
-    inner = (t > t0) & (t < t1)
-    tt = np.concatenate(([t0], t[inner], [t1]))
-    pp = np.concatenate(([np.interp(t0, t, p)], p[inner], [np.interp(t1, t, p)]))
-    return float(np.sum(0.5 * (pp[1:] + pp[:-1]) * np.diff(tt)))
-
-
 def web_point(time, pressure, web: float, *, ambient_pressure=101325.0, source="") -> RatePoint:
     """The classic point of one firing (BR-2): r = w / t_b against the time-average pressure over t_b."""
     t = np.asarray(time, dtype=float)
     p = np.asarray(pressure, dtype=float)
     bt = burn_times(t, p, ambient_pressure, source)
     tb = bt.burn_time_s
-    pbar = _integral(t, p, bt.ignition_s, bt.burnout_s) / tb
+    pbar = window_integral(t, p, bt.ignition_s, bt.burnout_s) / tb
     return RatePoint(source=source, pressure=pbar, rate=web / tb, weight=1.0, burn_time_s=tb)
 
 
@@ -307,7 +300,7 @@ def mass_balance_rate(time, pressure, grain: Grain, density: float, throat_area:
     from ..physics.burn import cumtrapz
 
     I = cumtrapz(pi, ti) + 0.0
-    I_total = _integral(t, p, bt.ignition_s, bt.burnout_s)
+    I_total = window_integral(t, p, bt.ignition_s, bt.burnout_s)
     if cstar is None:
         cstar = throat_area * I_total / (density * vb_tab[-1])  # (BR-6)
     vb = throat_area * I / (cstar * density)  # (BR-4)

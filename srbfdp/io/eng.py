@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FiringFileError, OptionError
+from ..numerics.sampling import trapezoid
 
 __all__ = ["EngHeader", "eng_curve", "format_eng", "parse_eng", "read_eng", "DEFAULT_MAX_POINTS"]
 
@@ -62,10 +63,6 @@ def _rdp_keep(x: np.ndarray, y: np.ndarray, eps: float) -> np.ndarray:
     return keep
 
 
-def _trapz(y, t) -> float:
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
-
-
 def eng_curve(time, thrust, *, max_points: int = DEFAULT_MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
     """The (time, thrust) points of a ``.eng`` curve from a thrust trace [s, N].
 
@@ -90,7 +87,7 @@ def eng_curve(time, thrust, *, max_points: int = DEFAULT_MAX_POINTS) -> tuple[np
     on = np.flatnonzero(f > 0.01 * peak)
     i0, i1 = max(int(on[0]) - 1, 0), min(int(on[-1]) + 1, t.size - 1)
     tt, ff = t[i0 : i1 + 1] - t[i0], f[i0 : i1 + 1].copy()
-    impulse = _trapz(ff, tt)
+    impulse = trapezoid(ff, tt)
     # logger noise would make Ramer-Douglas-Peucker keep its spikes: smooth first with a centred
     # moving average over half the spacing of max_points points (the impulse is restored below)
     n = int(round(tt.size / (2 * max_points)))
@@ -120,7 +117,7 @@ def eng_curve(time, thrust, *, max_points: int = DEFAULT_MAX_POINTS) -> tuple[np
                 hi, keep = mid, k
     pt, pf = tt[keep], ff[keep]
     # the trapezoid of the points includes the segment from (0, 0) to the first point
-    got = _trapz(np.concatenate(([0.0], pf)), np.concatenate(([0.0], pt)))
+    got = trapezoid(np.concatenate(([0.0], pf)), np.concatenate(([0.0], pt)))
     if got > 0:
         pf = pf * (impulse / got)
     return pt, pf

@@ -29,6 +29,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..numerics.sampling import robust_peak
+
 #: a channel that changes on fewer than this fraction of the rows in the burn is held [-]: a
 #: sampled, noisy channel changes on nearly every row; one held for two rows in three is a logger
 #: writing rows faster than it samples
@@ -106,10 +108,8 @@ def burn_window(t: np.ndarray, p: np.ndarray) -> tuple[int, int, int, float]:
     The burn is where ``p`` exceeds ``rest + BURN_FRACTION (peak - rest)``; ``rest`` is the low
     end of the record (its 1st percentile), ``peak`` a 5-sample median peak.
     """
-    from scipy import ndimage
-
     rest = float(np.percentile(p, 1.0))
-    peak = float(np.max(ndimage.median_filter(p, size=min(5, p.size), mode="nearest")))
+    peak = robust_peak(p)
     above = np.flatnonzero(p > rest + BURN_FRACTION * (peak - rest))
     if above.size < 2:
         return 0, p.size, 0, rest

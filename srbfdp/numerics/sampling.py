@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["UNIFORM_RTOL", "uniform_step", "savgol_smooth", "robust_sigma", "block_means", "decimate",
+__all__ = ["UNIFORM_RTOL", "uniform_step", "trapezoid", "window_integral", "savgol_smooth", "robust_sigma", "block_means", "decimate",
            "block_length", "block_average_variance_factor"]
 
 #: Default relative tolerance of :func:`uniform_step`: every step within 1 % of the step. [-]
@@ -314,3 +314,23 @@ def robust_peak(x: np.ndarray) -> float:
     if x.size < 5:
         return float(np.nanmax(x)) if x.size else float("nan")
     return float(np.nanmax(ndimage.median_filter(x, size=5, mode="nearest")))
+
+
+def trapezoid(y, t) -> float:
+    """integral y dt by the trapezoid rule on the samples (0 for fewer than two). [y s]"""
+    y, t = np.asarray(y, dtype=float), np.asarray(t, dtype=float)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if t.size > 1 else 0.0
+
+
+def window_samples(t, y, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of y(t) on [a, b] with both ends interpolated, for exact partial integrals."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    inner = (t > a) & (t < b)
+    return (np.concatenate(([a], t[inner], [b])),
+            np.concatenate(([np.interp(a, t, y)], y[inner], [np.interp(b, t, y)])))
+
+
+def window_integral(t, y, a: float, b: float) -> float:
+    """integral_a^b y dt by the trapezoid rule on the samples, the ends interpolated. [y s]"""
+    tt, yy = window_samples(t, y, a, b)
+    return trapezoid(yy, tt)
