@@ -96,10 +96,13 @@ def _si_text(x: float, role: str) -> str:
     return f"{x:.3g} {unit}"
 
 
-def _unit_notes(role: str, col: str, unit: str | None, notes: list[str]) -> str:
+def _unit_notes(role: str, col: str, unit: str | None, notes: list[str], assumed: set | None = None) -> str:
+    """The unit ``role`` is read in: the header's, else SI with a note (and ``role`` added to ``assumed``)."""
     si = SI_UNITS[ROLE_DIMENSION[role]]
     if unit is None:
         notes.append(f"{role}: column {col!r} has no unit in its header; taken as SI ({si})")
+        if assumed is not None:
+            assumed.add(role)
         return si
     return unit
 
@@ -198,14 +201,15 @@ def read_firing(
         tcol, tunit = mapping["time"]
         t, rows, tunit = clean_time(table, tcol, tunit, notes)
     columns = {"time": tcol}
-    units = {"time": _unit_notes("time", tcol, tunit, notes)}
+    assumed: set[str] = set()  # roles whose unit the header did not name
+    units = {"time": _unit_notes("time", tcol, tunit, notes, assumed)}
 
     pcol, punit = mapping["pressure"]
     praw, _ = numeric_column(table, pcol)
     dropouts = {"pressure": int(np.count_nonzero(~np.isfinite(praw[rows])))}
     p = to_si_values(praw, punit, "pressure")
     columns["pressure"] = pcol
-    units["pressure"] = _unit_notes("pressure", pcol, punit, notes)
+    units["pressure"] = _unit_notes("pressure", pcol, punit, notes, assumed)
     header_gauge = punit is not None and punit.strip().lower() in GAUGE_UNITS
     if header_gauge or pressure_gauge:
         p = p + ambient_pressure
@@ -220,7 +224,7 @@ def read_firing(
     f = None
     if thrust_path is not None:
         t, p, (f, fcol, funit), flags = _thrust_from_file(
-            thrust_path, overrides, t, p, flags, despike, notes
+            thrust_path, overrides, t, p, flags, despike, notes, assumed
         )
         columns["thrust"] = fcol
         units["thrust"] = funit
@@ -231,7 +235,7 @@ def read_firing(
         dropouts["thrust"] = int(np.count_nonzero(~np.isfinite(fraw[rows])))
         f = to_si_values(fraw, funit, "thrust")
         columns["thrust"] = fcol
-        units["thrust"] = _unit_notes("thrust", fcol, funit, notes)
+        units["thrust"] = _unit_notes("thrust", fcol, funit, notes, assumed)
         f, fflags = clean_channel(table, fcol, f, t, rows, "thrust", notes)
         hampel = hampel_spikes(f)
         spikes["thrust"] = int(hampel[0].sum())
@@ -263,8 +267,7 @@ def read_firing(
         source=src,
         columns=columns,
         units=units,
-        units_assumed=tuple(r for r, c in columns.items()
-                            if any(f"{r}: column {c!r} has no unit in its header" in n for n in notes)),
+        units_assumed=tuple(r for r in columns if r in assumed),
         flags=flags if flags.any() else None,
         notes=tuple(notes),
         quality=quality,
@@ -359,7 +362,7 @@ def _projection(overrides, roles=("time", "pressure", "thrust")):
     return pick
 
 
-def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
+def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes, assumed: set):
     src = str(thrust_path)
     over = {k: overrides[k] for k in ("time_col", "time_unit", "thrust_col", "thrust_unit")}
     table, tnotes = read_any_table(thrust_path, what="thrust file", columns=_projection(
@@ -375,7 +378,7 @@ def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes):
     fcol, funit = mapping["thrust"]
     fraw, _ = numeric_column(table, fcol)
     f = to_si_values(fraw, funit, "thrust")
-    unit = _unit_notes("thrust", fcol, funit, sub)
+    unit = _unit_notes("thrust", fcol, funit, sub, assumed)
     _unit_notes("time", tcol, tunit, sub)
     f, fflags = clean_channel(table, fcol, f, tf, rows, "thrust", sub)
     f, fflags = find_spikes(f, fflags, "thrust", fcol, despike, sub)
