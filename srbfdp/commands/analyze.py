@@ -90,7 +90,6 @@ def analyze(
         settings["calibrate_until"] = calibrate_until
     options = AnalyzeOptions(**settings)
     result = analyze_firing(firing, motor, options, nominal=nominal or None)
-    result = _no_impulse_from_dead_thrust(result)
     result = replace(result, inputs={
         **result.inputs, "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),
         **ballistic_inputs,
@@ -124,17 +123,3 @@ def _ballistic_inputs(motor: Motor, propellant_mass: float | None) -> dict[str, 
         "throat_area_m2": motor.nozzle.throat_area,
         "ambient_pressure_Pa": motor.ambient_pressure,
     }
-
-
-def _no_impulse_from_dead_thrust(result: AnalysisResult) -> AnalysisResult:
-    """A dead load cell (:mod:`srbfdp.io.quality`) measured nothing: no impulse is claimed, not
-    even the thrust model's, which would read as the firing's impulse."""
-    from dataclasses import replace
-
-    q = getattr(result.firing, "quality", None)
-    fq = q.channel("thrust") if q is not None else None
-    if fq is None or fq.status != "dead":
-        return result
-    notes = tuple(n for n in result.notes if not n.startswith("total impulse from the thrust model"))
-    return replace(result, total_impulse_Ns=None, notes=notes + (
-        f"no total impulse: the thrust channel {fq.column!r} is dead (not measured)",))

@@ -227,11 +227,14 @@ def analyze_firing(
         site_scores=fm.site_scores if detected else {},
         detector={**det.as_dict(), "overpressure_alarm_s": det_neg.alarm_s, "fault_mode_chi2": fm.chi2},
     )
+    sel = (t >= window.ignition) & (t <= window.action_end)
+    dead = _dead_channel(firing, "thrust")
     if F is not None:
-        sel = (t >= window.ignition) & (t <= window.action_end)
         impulse = float(np.trapezoid(F[sel], t[sel]))
+    elif dead is not None:  # a load cell that measured nothing: the model's impulse would read as the firing's
+        impulse = None
+        notes.append(f"no total impulse: the thrust channel {dead!r} is dead (not measured)")
     else:
-        sel = (t >= window.ignition) & (t <= window.action_end)
         impulse = float(np.trapezoid(thrust.axial_model[sel], t[sel]))
         notes.append("total impulse from the thrust model (no thrust measured)")
     if not (window.settled > window.ignition or window.ignition > t[0]):
@@ -248,6 +251,13 @@ def analyze_firing(
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
+
+
+def _dead_channel(firing: Firing, role: str) -> str | None:
+    """The column of ``role`` when the reader's channel health (``firing.quality``) found it dead."""
+    q = firing.quality
+    ch = q.channel(role) if q is not None else None
+    return ch.column if ch is not None and ch.status == "dead" else None
 
 
 def _baseline(motor: Motor, nominal, options, notes: list[str]):
