@@ -16,8 +16,11 @@ For each firing, alternated ``--repeat`` times, each a fresh process:
     1.2 M-row 3-channel firing, the same with ``--no-plots``).
 
 Printed: the median wall time of each, their ratio (median of the per-round ratios, each round
-timing both back to back), the peak RSS of each (ru_maxrss of the child), and srbfdp's own
-breakdown (read / analysis / report) from the ``analyze`` library call in a third process.
+timing both back to back), the same for CPU time (user + system of the child: less moved by
+other load on the machine than wall time), the peak RSS of each (ru_maxrss of the child) and
+its ratio to the used channels' raw size, and srbfdp's own breakdown from the ``analyze``
+library call in a third process: import, read (design, firing, cleaning, channel health),
+analysis, and the report's tables, plots, page and files.
 Also ``srbfdp --help`` start-up against ``python -c pass`` and a failed-input exit. The
 machine's load (``os.getloadavg``) is printed before and after: timings are only comparable
 within one run.
@@ -79,7 +82,8 @@ BREAKDOWN = textwrap.dedent("""
     t0 = time.perf_counter()
     from srbfdp.commands.analyze import analyze
     t1 = time.perf_counter()
-    run = analyze(sys.argv[1], motor_path=sys.argv[2], out=sys.argv[3], force=True)
+    run = analyze(sys.argv[1], motor_path=sys.argv[2], out=sys.argv[3], force=True,
+                  plots=sys.argv[4] == "plots")
     t2 = time.perf_counter()
     print(json.dumps({"import_s": t1 - t0, "total_s": t2 - t1, **run.timings,
                       "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -92,8 +96,9 @@ def srbfdp_exe() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "srbfdp.cli"]
 
 
-def timed(cmd: list[str], *, ok=(0,)) -> tuple[float, float]:
-    """(wall seconds, peak RSS MB) of one child process: ru_maxrss of a fresh wait4."""
+def timed(cmd: list[str], *, ok=(0,)) -> tuple[float, float, float]:
+    """(wall seconds, peak RSS MB, CPU seconds) of one child process: ru_maxrss, ru_utime and
+    ru_stime of a fresh wait4."""
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(proc.pid, 0)
@@ -103,12 +108,12 @@ def timed(cmd: list[str], *, ok=(0,)) -> tuple[float, float]:
         err = proc.stderr.read().decode(errors="replace")[-2000:]
         raise SystemExit(f"{cmd} exited {code}:\n{err}")
     proc.stderr.close()
-    return wall, usage.ru_maxrss / 1024
+    return wall, usage.ru_maxrss / 1024, usage.ru_utime + usage.ru_stime
 
 
 def compare(name: str, a: list[str], b: list[str], repeat: int, *, ok_b=(0,)) -> dict:
     """Alternate a (yardstick) and b; medians, median per-round ratio, peak RSS."""
-    ta, tb, ra, rb, ratio = [], [], [], [], []
+    ta, tb, ra, rb, ratio, ca, cb, cratio = [], [], [], [], [], [], [], []
     for i in range(repeat):
         order = (("a", a), ("b", b)) if i % 2 == 0 else (("b", b), ("a", a))
         got = {}
@@ -117,12 +122,17 @@ def compare(name: str, a: list[str], b: list[str], repeat: int, *, ok_b=(0,)) ->
         ta.append(got["a"][0]); ra.append(got["a"][1])
         tb.append(got["b"][0]); rb.append(got["b"][1])
         ratio.append(got["b"][0] / got["a"][0])
+        ca.append(got["a"][2]); cb.append(got["b"][2])
+        cratio.append(got["b"][2] / max(got["a"][2], 1e-9))
     out = {"name": name, "yard_s": statistics.median(ta), "srbfdp_s": statistics.median(tb),
            "ratio": statistics.median(ratio), "ratios": ratio,
+           "yard_cpu_s": statistics.median(ca), "srbfdp_cpu_s": statistics.median(cb),
+           "cpu_ratio": statistics.median(cratio),
            "yard_MB": max(ra), "srbfdp_MB": max(rb)}
     print(f"{name}: yardstick {out['yard_s']:.2f} s ({out['yard_MB']:.0f} MB), srbfdp {out['srbfdp_s']:.2f} s "
           f"({out['srbfdp_MB']:.0f} MB); ratio {out['ratio']:.2f}x "
-          f"(rounds: {', '.join(f'{r:.2f}' for r in ratio)})", flush=True)
+          f"(rounds: {', '.join(f'{r:.2f}' for r in ratio)}); CPU {out['yard_cpu_s']:.2f} s vs "
+          f"{out['srbfdp_cpu_s']:.2f} s, ratio {out['cpu_ratio']:.2f}x", flush=True)
     return out
 
 
@@ -152,12 +162,14 @@ def main(argv=None):
             print(f"  peak RSS / used channels' raw size: {res['srbfdp_MB'] / used_mb:.1f}x")
             if channels == 3 and seconds == 12.0:
                 compare(f"{label}, analyze --no-plots", yard, [*ana, "--no-plots"], args.repeat)
-            br = subprocess.run([sys.executable, "-c", BREAKDOWN, str(path), str(MOTOR), str(d / "report2")],
+            br = subprocess.run([sys.executable, "-c", BREAKDOWN, str(path), str(MOTOR), str(d / "report2"), "plots"],
                                 check=True, capture_output=True, text=True)
             b = json.loads(br.stdout.strip().splitlines()[-1])
-            print(f"  breakdown (library call): import {b['import_s']:.2f} s, read {b['read_s']:.2f} s, "
-                  f"analysis {b['analyze_s']:.2f} s, report {b['write_s']:.2f} s; breach detected: "
-                  f"{b['detected']}", flush=True)
+            print(f"  breakdown (library call, {b['total_s'] + b['import_s']:.2f} s): import {b['import_s']:.2f} s, "
+                  f"read {b['read_s']:.2f} s, analysis {b['analyze_s']:.2f} s, report {b['write_s']:.2f} s "
+                  f"(tables {b.get('tables_s', 0):.2f}, plots {b.get('plots_s', 0):.2f}, page {b.get('page_s', 0):.2f}, "
+                  f"files {b.get('files_s', 0):.2f}); peak {b['peak_MB']:.0f} MB; breach detected: {b['detected']}",
+                  flush=True)
         print()
         compare("start-up: python -c pass vs srbfdp --help", [sys.executable, "-c", "pass"], [*exe, "--help"],
                 max(args.repeat, 5))

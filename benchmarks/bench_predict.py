@@ -1,15 +1,19 @@
-"""Timing and accuracy of ``predict`` (srbfdp.prognose), issue 8.
+"""Timing and accuracy of ``predict`` (srbfdp.prognose), issues 8 and 16.
 
-Run: ``python benchmarks/bench_predict.py [--seeds N]``. Prints
+Run: ``python benchmarks/bench_predict.py [--repeat 3] [--accuracy] [--seeds N]``. Prints, after
+imports and a warm-up, the median of ``--repeat`` (>= 3) runs, wall and CPU time:
 
-* the wall time of the posterior predictive forward pass (1000 samples, cut-off 5 s to an 8 s
-  horizon, ~300 steps) and of a whole ``predict_firing`` call (analysis of the data up to the
-  cut-off, fits, forward pass), best of 3, after imports;
-* the 10 predictions of the issue (forward-closure and side-wall breaches, constant speed and
-  heat-transfer law, 0.2 % pressure noise, 2.0 s and 2.5 s of data after the onset, horizon
-  8 s): the physical model (site geometry given) side by side with the paper's polynomial,
-  with relative error, 5-95 % coverage and band width; with ``--seeds N`` the coverage over
-  N noise realisations.
+* the yardstick: ``analyze_firing`` of the same firing (the whole trace);
+* ``predict_firing --model auto --samples 1000`` from a cut-off at 5 s to an 8 s horizon, with
+  its parts (analysis of the data up to the cut-off, fits, model error, forward pass);
+* ``srbfdp predict --replay`` of 8 cut-offs (``run_predict`` without writing the report: the
+  whole-trace analysis for the scores and one prediction per cut-off);
+
+and with ``--accuracy`` the 10 predictions of issue 8 (forward-closure and side-wall breaches,
+constant speed and heat-transfer law, 0.2 % pressure noise, 2.0 s and 2.5 s of data after the
+onset, horizon 8 s): the physical model (site geometry given) side by side with the paper's
+polynomial, with relative error, 5-95 % coverage and band width; with ``--seeds N`` the coverage
+over N noise realisations. Calibration on the independent generator: predict_validation.py.
 """
 
 from __future__ import annotations
@@ -42,32 +46,53 @@ def noisy(sim, seed, frac=0.002):
                   source=f"sim-{seed}")
 
 
-def best_of(fn, repeat=3):
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+def median_of(fn, repeat=3):
+    """(median wall time, median CPU time, last result) of ``repeat`` calls. [s]"""
+    walls, cpus, out = [], [], None
+    for _ in range(max(repeat, 3)):
+        c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return float(np.median(walls)), float(np.median(cpus)), out
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--accuracy", action="store_true", help="also the 10 predictions of issue 8")
     args = ap.parse_args()
     motor = load_motor(DESIGN)
     sims = [(s, o, kw, simulate(motor, rate=1000.0, fault=FaultSpec(motor.site(s), onset=o, initial_radius=1e-3, **kw)))
             for s, o, kw in CASES]
 
-    # timing: the first case, cut-off 5 s, horizon 8 s, 1000 samples
+    # timing: the first case (forward-closure breach at 3 s), 1 kHz
     firing = noisy(sims[0][3], 10)
-    predict_firing(firing, motor, 5.0, to=8.0, model="disk_edge", samples=1000, compare=False)  # warm-up
-    t_all, pred = best_of(lambda: predict_firing(firing, motor, 5.0, to=8.0, model="disk_edge", samples=1000,
-                                                 compare=False))
-    t_auto, _ = best_of(lambda: predict_firing(firing, motor, 5.0, to=8.0, model="auto", samples=1000))
-    print(f"predict_firing (disk_edge, 1000 samples, 5 s -> 8 s): {t_all:.3f} s; of which "
-          + ", ".join(f"{k} {v:.3f} s" for k, v in pred.timings.items()))
-    print(f"predict_firing (auto: polynomial + 2 sites x 2 laws, each forecast): {t_auto:.3f} s")
+    from srbfdp.diagnose.analysis import analyze_firing
+
+    analyze_firing(firing, motor)
+    predict_firing(firing, motor, 5.0, to=8.0, model="auto", samples=200)  # warm-up
+    w_an, c_an, _ = median_of(lambda: analyze_firing(firing, motor), args.repeat)
+    print(f"yardstick: analyze_firing of the whole trace ({firing.time.size} samples): wall {w_an:.3f} s, CPU {c_an:.3f} s")
+    w, c, pred = median_of(lambda: predict_firing(firing, motor, 5.0, to=8.0, model="auto", samples=1000), args.repeat)
+    print(f"predict_firing --model auto --samples 1000 (5 s -> 8 s): wall {w:.3f} s, CPU {c:.3f} s "
+          f"({w / w_an:.1f} x the analysis); last run: " + ", ".join(f"{k} {v:.3f} s" for k, v in pred.timings.items()))
+    print(f"   averaged: {', '.join(f'{k} {v:.2f}' for k, v in pred.weights.items())}")
+
+    import tempfile
+    from srbfdp.commands.predict import run_predict
+    from srbfdp.io.firing import write_firing as write_csv
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "replay.csv"
+        write_csv(firing, path)
+        w_r, c_r, run = median_of(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False), args.repeat)
+        n = len(run.series.predictions)
+        print(f"predict --replay 0.6 s --to 8 s ({n} cut-offs, 1000 samples each, with the whole-trace analysis): "
+              f"wall {w_r:.3f} s, CPU {c_r:.3f} s ({w_r / n:.3f} s per cut-off)")
+    if not args.accuracy:
+        return
 
     header = f"{'case':58s} {'truth':>7s} | {'physical p50 [p05, p95]':>28s} {'err':>7s} cov  w    | {'polynomial p50':>14s} {'err':>7s} cov"
     covered, n, widths, errs, perrs = 0, 0, [], [], []

@@ -42,16 +42,19 @@ ThrustFileOpt = Annotated[Optional[Path], typer.Option("--thrust-file", help="Th
 DespikeOpt = Annotated[bool, typer.Option("--despike", help="Replace isolated DAQ spikes (Hampel filter).")]
 SheetOpt = Annotated[Optional[str], typer.Option("--sheet", help="Sheet of an .xlsx workbook, by name or 0-based index (default the first).")]
 RateOpt = Annotated[Optional[float], typer.Option("--rate", help="Sampling rate [Hz] of a file with no time column: t = i / rate.")]
+PressureColumnsOpt = Annotated[Optional[str], typer.Option("--pressure-columns", help="Redundant pressure channels, comma-separated (P1,P2): cross-checked, the failed ones left out, the rest fused.")]
+ThrustColumnsOpt = Annotated[Optional[str], typer.Option("--thrust-columns", help="Redundant load cells, comma-separated (LC1,LC2): cross-checked and fused like --pressure-columns.")]
 
 
 def _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, gauge, thrust_file, despike,
-            sheet=None, rate=None):
+            sheet=None, rate=None, pressure_columns=None, thrust_columns=None):
     from .commands.common import ReaderOptions
 
     return ReaderOptions(
         time_col=time_col, pressure_col=pressure_col, thrust_col=thrust_col, time_unit=time_unit,
         pressure_unit=pressure_unit, thrust_unit=thrust_unit, pressure_gauge=gauge,
         thrust_path=str(thrust_file) if thrust_file else None, despike=despike, sheet=sheet, rate=rate,
+        pressure_columns=pressure_columns, thrust_columns=thrust_columns,
     )
 
 
@@ -125,6 +128,14 @@ def validate(motor: Annotated[Path, typer.Argument(help="Motor design file (.yam
 
     m = load_motor(motor)
     print(describe_design(m))
+    if motor.suffix.lower() == ".ric":  # every openMotor field and what was done with it
+        from .io.ric import ric_field_report_file
+
+        rows = ric_field_report_file(motor)
+        width = max(len(f) for f, _, _ in rows)
+        print("openMotor fields:")
+        for f, v, what in rows:
+            print(f"  {f:<{width}}  {v:<22}  {what}")
 
 
 @app.command()
@@ -194,6 +205,7 @@ def export(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
     sheet: SheetOpt = None,
 ):
     """Write a firing's thrust curve as a RASP .eng file (measured thrust, or the modelled one without a load cell).
@@ -202,7 +214,7 @@ def export(
     """
     from .commands.export import export_eng
 
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     run = export_eng(
         firing, eng, motor_path=motor, name=name, delays=delays, max_points=max_points, force=force, reader=reader,
         propellant_mass=_parse_quantity(propellant_mass, "mass", "--propellant-mass"),
@@ -228,6 +240,7 @@ def analyze(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
     sheet: SheetOpt = None,
     rate: RateOpt = None,
     propellant_mass: Annotated[Optional[str], typer.Option("--propellant-mass", help="Propellant mass for c* and I_sp (e.g. 1.2kg, 350g). Default: the design's.")] = None,
@@ -239,8 +252,12 @@ def analyze(
     """
     from .commands.analyze import analyze as run_analyze
 
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
-    with _Stages(firing) as stages:
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
+    from .commands.analyze import STAGES
+    from .commands.display import StageStatus, analyze_stages
+
+    # a transient status line on stderr, only on a terminal: piped output stays clean
+    with StageStatus("analyze", STAGES, expected=analyze_stages(plots=not no_plots)) as stages:
         run = run_analyze(
             firing, motor_path=motor, out=out, force=force, method=method, calibrate_on=calibrate_on,
             calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, progress=stages,
@@ -269,6 +286,7 @@ def batch(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Draw no figures (faster): each report without images.")] = False,
 ):
     """Analyse every firing under DIR in parallel; one report each, batch_summary.csv/.json, CI exit codes.
@@ -283,7 +301,7 @@ def batch(
 
     mode = check_fail_on(fail_on)
     limit = parse_time(timeout, "--timeout")
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, None, despike)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, None, despike, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     try:
         with BatchProgress() as shown:
             run = run_batch(
@@ -311,6 +329,7 @@ def track(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
     sheet: SheetOpt = None,
     rate: RateOpt = None,
     resample: Annotated[bool, typer.Option("--resample", help="Interpolate an irregularly sampled trace onto its median step first.")] = False,
@@ -323,7 +342,7 @@ def track(
 
     from .commands.track import run_track
 
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     run = run_track(firing, motor_path=motor, out=out, window=parse_time(window, "--window"), force=force, reader=reader,
                     resample=resample)
     r = run.result
@@ -341,6 +360,7 @@ def calibrate(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
     allow_anomalous: Annotated[bool, typer.Option("--allow-anomalous", help="Use firings that show a breach or another anomaly (refused otherwise), with a warning.")] = False,
 ):
     """Learn c*, a_ref (and a_ref*c*), the nozzle ablation speed and the noise intensity from nominal firings.
@@ -353,7 +373,7 @@ def calibrate(
 
     from .diagnose.screen import AnomalousFiringWarning
 
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", AnomalousFiringWarning)
         run = run_calibrate(firings, motor_path=motor, out=out, force=force, reader=reader,
@@ -379,6 +399,7 @@ def characterize(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
 ):
     """Fit the burn-rate law r = a p^n from firings (web over burn time, or the mass balance) and write it into a design.
 
@@ -387,7 +408,7 @@ def characterize(
     from .commands.characterize import run_characterize
     from .commands.display import print_characterization
 
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     run = run_characterize(firings, motor_path=motor, out=out, force=force, reader=reader, method=method,
                            cstar=cstar, bins=bins)
     print_characterization(run, _console())
@@ -408,6 +429,7 @@ def predict(
     time_col: TimeColOpt = None, pressure_col: PressureColOpt = None, thrust_col: ThrustColOpt = None,
     time_unit: TimeUnitOpt = None, pressure_unit: PressureUnitOpt = None, thrust_unit: ThrustUnitOpt = None,
     pressure_gauge: GaugeOpt = False, thrust_file: ThrustFileOpt = None, despike: DespikeOpt = False,
+    pressure_columns: PressureColumnsOpt = None, thrust_columns: ThrustColumnsOpt = None,
     sheet: SheetOpt = None,
     rate: RateOpt = None,
 ):
@@ -423,7 +445,7 @@ def predict(
         at_list = [parse_time(a.strip(), "--at") for a in at.split(",") if a.strip()]
     else:
         at_s = parse_time(at, "--at")
-    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate)
+    reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     run = run_predict(firing, motor_path=motor, at=at_s, horizon=parse_time(horizon, "--horizon"), to=parse_time(to, "--to"),
                       model=model, samples=samples, out=out, force=force, reader=reader,
                       replay=parse_time(replay, "--replay"), at_list=at_list)

@@ -144,6 +144,13 @@ class Nozzle:
     exit_radius: float  # [m]
     efficiency: float = 1.0  # eta, thrust efficiency [-]
     ablation: Ablation = field(default_factory=Ablation)
+    # openMotor's nozzle (docs/model.md Eq. 37-38, physics.nozzle_losses): "efficiency" is
+    # C_F,eff = eta C_F; "openmotor" adds its divergence, throat-length and skin factors
+    loss_model: str = "efficiency"
+    divergence_half_angle: float = 0.0  # [deg], used by loss_model "openmotor"
+    throat_length: float = 0.0  # L_t [m], used by loss_model "openmotor"
+    erosion_coefficient: float = 0.0  # c_e, openMotor erosionCoeff: dr_t/dt += c_e p [m/(s Pa)]
+    slag_coefficient: float = 0.0  # c_s, openMotor slagCoeff: dr_t/dt -= c_s / p [m Pa/s]
 
     @property
     def throat_area(self) -> float:

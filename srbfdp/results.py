@@ -80,6 +80,10 @@ class Breach:
     site_confidence: float | None = None  # posterior probability of the site, 0..1
     site_scores: dict[str, float] = field(default_factory=dict)
     detector: dict[str, Any] = field(default_factory=dict)  # name, threshold, statistic max ...
+    probability: float | None = None  # posterior probability that a breach has begun, 0..1
+    onset_interval_s: tuple[float, float] | None = None  # 5-95 % interval of the onset [s]
+    # smallest final hole the firing could reveal, fraction of the throat, by onset web fraction
+    detection_limit: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

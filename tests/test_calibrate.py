@@ -140,3 +140,28 @@ def test_real_hanaro_knsb(tmp_path):
         assert np.isfinite(v) and v > 0
     assert 0 < post.a_cstar_rel_std < 0.5
     assert load_design(tmp_path / "k.yaml").propellant.cstar == pytest.approx(post.cstar, rel=1e-9)
+
+
+@pytest.mark.parametrize("a_factor", [1.0, 1.05])
+def test_spreads_cover_the_truth_on_ldpm_firings(motor, a_factor):
+    """Issue 13: a firing of a known design (the exact one, and a_ref x1.05) with 0.2 % sensor
+    noise: the 90 % intervals of a_ref*c* and of the ablation scale contain the truth (the
+    white-noise posterior gave x0.9961 +- 0.01 % and 0.934 +- 0.006 here) and stay narrow."""
+    pr = motor.propellant
+    true_motor = motor.with_changes(propellant=dataclasses.replace(pr, burn_rate=pr.burn_rate.scaled(a_factor)))
+    sim = simulate(true_motor, rate=1000.0)
+    rng = np.random.default_rng(29)
+    p = sim.pressure + 0.002 * float(sim.pressure.max()) * rng.standard_normal(sim.time.size)
+    post = calibrate_firings([(sim.time, p, "sim")], motor)
+    z90 = 1.645
+    err = np.log(post.a_cstar_scale / a_factor)
+    assert abs(err) <= z90 * post.a_cstar_rel_std, (
+        f"a_ref*c*: x{post.a_cstar_scale:.4f} +- {post.a_cstar_rel_std:.3%}, truth x{a_factor}")
+    assert post.a_cstar_rel_std < 0.05, f"a_ref*c* spread {post.a_cstar_rel_std:.2%} is not informative"
+    assert abs(np.log(post.a_scale / a_factor)) <= z90 * post.a_rel_std
+    assert abs(np.log(post.cstar / pr.cstar)) <= z90 * post.cstar_rel_std
+    assert post.ablation_scale is not None
+    assert abs(post.ablation_scale - 1.0) <= z90 * post.ablation_scale_std, (
+        f"ablation scale {post.ablation_scale:.3f} +- {post.ablation_scale_std:.3f}, truth 1")
+    assert post.ablation_scale_std < 0.5
+    assert "sandwich" in post.summary()["spread_method"]

@@ -203,9 +203,20 @@ def test_o3100_bates_curve_and_pressure():
     [("o3100", "motor.ric", 15.545), ("o3800", "motor.ric", 15.545), ("n2950", "motor.ric", 5.585), ("p9100", "flight.ric", 33.435)],
 )
 def test_real_motors_propellant_mass(folder, file, prop_mass):
-    mo = load_design(REAL / folder / file)
-    mass = mo.grain.propellant_volume * mo.propellant.density
-    assert mass == pytest.approx(prop_mass, rel=0.003), f"{folder}: expected {prop_mass} kg (openMotor), got {mass:.3f} kg"
+    path = REAL / folder / file
+    mo = load_design(path)
+    raw = yaml.load(path.read_text(), Loader=RicLoader)["data"]
+    # openMotor's propMass is the loaded mass: the grains' cylinders less the ports
+    cylinders = sum(np.pi / 4 * g["properties"]["diameter"] ** 2 * g["properties"]["length"] for g in raw["grains"])
+    loaded = (cylinders - mo.grain.initial_free_volume) * mo.propellant.density
+    assert loaded == pytest.approx(prop_mass, rel=0.003), f"{folder}: expected {prop_mass} kg (openMotor), got {loaded:.3f} kg"
+    # all of it burns, except that a finocyl's contour next to the casing does not (openMotor's
+    # casting-tube margin, model Eq. 39): what the sliver phase leaves is 1-2 % of the grain
+    burned = mo.grain.propellant_volume * mo.propellant.density
+    if any(g["type"] == "Finocyl" for g in raw["grains"]):
+        assert 0 < loaded - burned < 0.02 * loaded, f"{folder}: burned {burned:.3f} of {loaded:.3f} kg"
+    else:
+        assert burned == pytest.approx(loaded, rel=1e-4)
     assert mo.name == folder
 
 

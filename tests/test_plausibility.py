@@ -230,8 +230,8 @@ def test_two_named_pressure_channels_need_a_choice(tmp_path, nominal):
                        "pressure 2 (Pa)": nominal["pressure_Pa"] * 0.98})
     path = tmp_path / "p12.csv"
     df.to_csv(path, index=False)
-    with pytest.raises(FiringFileError, match="--pressure-col"):
-        read_firing(path)
+    # numbered channels are a redundant set (issue 14, tests/test_redundant.py): both read and fused
+    assert read_firing(path).quality.redundant_set("pressure").used == ("pressure 1 (Pa)", "pressure 2 (Pa)")
     assert read_firing(path, pressure_col="pressure 2 (Pa)").columns["pressure"] == "pressure 2 (Pa)"
 
 

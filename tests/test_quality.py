@@ -295,3 +295,65 @@ def test_spreadsheet_export_index_column_and_spaces(tmp_path):
     np.testing.assert_allclose(fi.time, t, rtol=1e-15)
     np.testing.assert_allclose(fi.pressure, p, rtol=1e-15)
     assert fi.columns["pressure"] == "Pressure (Pa)"
+
+
+# ---------------------------------------------------------------- drift: idle data, not the burn's shape
+
+
+def test_zero_that_moved_is_a_drift():
+    """A pressure zero 5 % of the rise higher after burnout than before ignition: drifting."""
+    t, p, f, _, _ = _firing()
+    after = t > 1.35  # the idle data after the burn (it ends at 1.3 s)
+    shifted = p + np.where(after, 0.05 * (PEAK - AMBIENT), 0.0)
+    pq = assess(t, shifted, f, ambient=AMBIENT).channel("pressure")
+    assert pq.status == "drifting"
+    assert pq.zero_shift == pytest.approx(0.05 * (PEAK - AMBIENT), rel=0.05)
+    assert any("zero moved" in n and "a transducer drift" in n for n in pq.notes)
+    healthy = assess(t, p, f, ambient=AMBIENT).channel("pressure")
+    assert healthy.status == "ok" and abs(healthy.zero_shift) < 4 * healthy.zero_shift_sigma
+
+
+def test_load_cell_zero_shift_is_reported_not_flagged():
+    t, p, f, _, _ = _firing()
+    fq = assess(t, p, f + np.where(t > 1.35, 30.0, 0.0), ambient=AMBIENT).channel("thrust")
+    assert fq.status == "ok" and fq.zero_shift == pytest.approx(30.0, abs=1.0)
+    assert any("not flagged" in n for n in fq.notes)
+
+
+@pytest.mark.parametrize("growth", [0.08, -0.08])
+def test_throat_like_F_over_p_trend_is_not_a_drift(growth):
+    """F/p changing by 8 % over the burn with the pressure's rest levels unmoved (a throat that erodes
+    or narrows): the trend is measured and noted, not called a drift."""
+    t, p, _, p_true, _ = _firing()
+    tau = np.clip((t - 0.3) / 1.0, 0.0, 1.0)
+    f = K * (p_true - AMBIENT) * (1.0 + growth * tau) + np.random.default_rng(9).normal(0, 0.3, t.size)
+    pq = assess(t, p, f, ambient=AMBIENT).channel("pressure")
+    assert pq.status == "ok" and pq.drift_confirmed is False
+    assert pq.drift == pytest.approx(-0.95 * growth, abs=0.15 * abs(growth))
+    assert any("not called a drift" in n for n in pq.notes)
+
+
+@pytest.mark.parametrize("delta", [0.06, -0.06])
+def test_gain_drift_is_confirmed_by_the_rest_level(delta):
+    t, p, f = _drifted(delta)
+    pq = assess(t, p, f, ambient=AMBIENT).channel("pressure")
+    assert pq.drift_confirmed is True
+    assert pq.zero_shift == pytest.approx(delta * AMBIENT, rel=0.15)
+
+
+def _real_firings():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2] / "shared" / "realdata"
+    files = [root / "olympus_knsb" / "test_data.csv", root / "hanaro_knsb" / "KNSB_250220_pressure_raw.csv"]
+    files += sorted((root / "raider_ttu").glob("fire*.csv")) + sorted((root / "openmotor_real").glob("*/*.csv"))
+    return [f for f in files if f.is_file()]
+
+
+@pytest.mark.skipif(not _real_firings(), reason="real firings not present")
+@pytest.mark.parametrize("path", _real_firings(), ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_real_nominal_firings_are_not_drifting(path):
+    """The real firings (shared/realdata, all nominal): their F/p changes by up to ~25 % over the burn
+    (olympus: an eroding throat), which is the motor, not the transducer."""
+    fi = read_firing(path)
+    assert fi.quality.channel("pressure").status != "drifting"

@@ -563,3 +563,152 @@ def test_detector_rows_labelled_with_units():
     assert chi2 == ("56,282", "fault_mode_chi2.nozzle_anomaly"), f"got {chi2}"
     assert rows["χ² of burn_area_anomaly"][0] == "not tested"
     assert "name" not in {key for _, _, key in detector_rows(det)}, "the name is shown as the heading"
+
+
+# ---------------------------------------------------------------- a hole area is never negative (issue 15)
+
+
+def _negative_nominal():
+    """A nominal result whose raw reconstruction reads below zero, as real nominal firings do:
+    the band reaches -1500 mm^2 inside the window and -600 mm^2 is held after it."""
+    from dataclasses import replace
+
+    r = make_result(breach=False)
+    rec = r.reconstruction
+    t = np.asarray(rec.time)
+    sh = np.where(rec.active, -100e-6 * np.sin(np.pi * (t - 0.2) / 3.6), np.nan)
+    sh = np.where(t > 3.8, -600e-6, sh)  # held after the window
+    lo = np.where(rec.active, sh - 1400e-6 * (t / 4.0), np.nan)
+    hi = np.where(rec.active, sh + 30e-6, np.nan)
+    rec = replace(rec, hole_area=sh, hole_area_lo=lo, hole_area_hi=hi)
+    det = {"name": "cusum", "threshold_sigma": 10.0, "min_breach_fraction_of_throat": 0.02, "statistic_max": 0.0,
+           "alarm_s": None}
+    return replace(r, reconstruction=rec, breach=replace(r.breach, detector=det, max_hole_area_m2=-40e-6),
+                   inputs={**r.inputs, "throat_area_m2": 1.1e-3})
+
+
+def test_hole_plot_clips_band_and_held_value_and_draws_the_threshold():
+    from matplotlib.collections import PolyCollection
+
+    r = _negative_nominal()
+    assert np.nanmin(r.reconstruction.hole_area_lo) < -1.3e-3, "the fixture must read well below zero"
+    ax = analysis_figures(r)["hole_area.png"].axes[0]
+    band = [c for c in ax.collections if isinstance(c, PolyCollection) and c.get_label() == "uncertainty band"]
+    ys = np.concatenate([p.vertices[:, 1] for p in band[0].get_paths()])
+    assert ys.min() >= 0.0, f"the band must be clipped at 0 mm2, reaches {ys.min():.1f}"
+    lines = {ln.get_label(): np.asarray(ln.get_ydata(), float) for ln in ax.get_lines()}
+    held = lines["held after the window"]
+    assert held.size and np.all(held == 0.0), f"the held -600 mm2 must be drawn at 0, got {np.unique(held)}"
+    assert np.nanmin(lines["hole area $s_h$"]) >= 0.0
+    # threshold delta * s_t0 = 0.02 * 1.1e-3 m2 = 22 mm2
+    thr = [y for label, y in lines.items() if label.startswith("breach threshold")]
+    assert len(thr) == 1 and np.allclose(thr[0], 22.0), f"expected one threshold line at 22 mm2, got {thr}"
+    assert ax.get_ylim()[0] > -0.05 * ax.get_ylim()[1], f"the axis starts at 0, got {ax.get_ylim()}"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    note = [x for x in labels if x.startswith("raw below 0")]
+    # raw minimum inside the window: lo at t = 3.8 s: -100 sin(pi 3.6/3.6) - 1400 * 0.95 = -1330 mm2 (about)
+    assert note and "no hole" in note[0], f"the legend must say what a negative reading means, got {labels}"
+    got = float(re.search(r"to (-[\d.,]+)", note[0]).group(1).replace(",", ""))
+    assert got == pytest.approx(np.nanmin(np.where(r.reconstruction.active, r.reconstruction.hole_area_lo, np.nan)) * 1e6,
+                                rel=1e-2), note[0]
+
+
+def test_page_shows_clipped_values_and_says_what_negative_means():
+    from srbfdp.report.html import hole_area_view
+
+    r = _negative_nominal()
+    s = analysis_summary(r)
+    table = hole_area_table(r)
+    assert table["hole_area_lo_m2"].min() < -1.3e-3 and table["hole_area_m2"].iloc[-1] == pytest.approx(-600e-6), \
+        "the table keeps the raw signed reconstruction"
+    view = hole_area_view(s, table)
+    assert view["threshold_m2"] == pytest.approx(22e-6) and view["held_m2"] == pytest.approx(-600e-6)
+    html = render_html("t", s, {"hole_area.png": b"\x89PNG\r\n\x1a\nfake"}, s["inputs"], s["versions"],
+                       {"hole_area": table})
+    rows = {label: (si, us) for label, si, us in key_numbers(s, view)}
+    assert rows["Hole area held after the window"][0] == "0 mm² (raw -600.0)", rows["Hole area held after the window"]
+    assert rows["Largest hole-area estimate (not significant)"] == ("0 mm²", "0 in²"), "clipped at 0"
+    assert rows["Breach threshold (δ s_t0)"][0] == "22.00 mm²", rows["Breach threshold (δ s_t0)"]
+    note = re.search(r'<p class="truth" id="hole-note">(.*?)</p>', html, re.S)
+    assert note, "the page must carry the note under the hole plot"
+    text = note.group(1)
+    assert "never negative" in text and "no hole" in text and "below the calibrated nominal" in text, text
+    assert f"-600.0{NBSP}mm²" in text, f"the held raw value is named: {text}"
+    facts = dict(re.findall(r"<dt>(.*?)</dt><dd>(.*?)</dd>", html))
+    assert facts["Onset"] == "none (no breach)", facts
+    assert facts["Hole area"] == f"largest estimate 0{NBSP}mm², below the breach threshold 22.00{NBSP}mm²", facts
+    header = html[html.find('<table class="data">'):]
+    header = header[:header.find("</thead>")]
+    for col in ("hole_area_m2", "hole_area_lo_m2", "hole_area_hi_m2"):
+        assert f'class="signed"' in header and f"<code>{col}</code>*" in header, f"{col} must carry the column note"
+    assert "* hole_area_m2, hole_area_lo_m2, hole_area_hi_m2: raw signed reconstruction" in html
+
+
+def test_page_without_negative_readings_has_no_clipping_note():
+    from srbfdp.report.html import hole_area_view
+
+    r = make_result(breach=True)  # s_h >= 0 and lo = s_h - 20 mm2: only the band dips below 0
+    view = hole_area_view(analysis_summary(r), hole_area_table(r))
+    assert view["raw_min_m2"] == pytest.approx(-20e-6) and "band reaches" in view["note"]
+    from dataclasses import replace
+
+    rec = r.reconstruction
+    r2 = replace(r, reconstruction=replace(rec, hole_area_lo=np.abs(rec.hole_area_lo)))
+    assert hole_area_view(analysis_summary(r2), hole_area_table(r2))["note"] is None, "nothing negative: no note"
+
+
+def test_plots_in_the_units_of_the_file():
+    from dataclasses import replace
+
+    r = make_result()
+    f = replace(r.firing, units={"time": "s", "pressure": "psig", "thrust": "lbf"})
+    r = replace(r, firing=f, inputs={**r.inputs, "ambient_pressure_Pa": 101325.0, "throat_area_m2": 1.1e-3})
+    figs = analysis_figures(r)
+    ax = figs["pressure.png"].axes[0]
+    assert ax.get_ylabel() == "pressure, gauge [psi]", ax.get_ylabel()
+    measured = [ln for ln in ax.get_lines() if ln.get_label() == "measured"][0]
+    want = (np.max(r.firing.pressure) - 101325.0) / PSI  # gauge psi
+    assert np.max(measured.get_ydata()) == pytest.approx(want, rel=1e-9), "gauge psi: p minus the ambient, / psi"
+    assert figs["thrust.png"].axes[0].get_ylabel() == "thrust [lbf]"
+    hole = figs["hole_area.png"].axes[0]
+    assert hole.get_ylabel() == "hole area [in$^2$]", hole.get_ylabel()
+    sh = [ln for ln in hole.get_lines() if ln.get_label() == "hole area $s_h$"][0]
+    rec = r.reconstruction  # largest s_h inside the window: about 312 mm2 x 1.8 / 2 = 280.8 mm2 = 0.4352 in2 (last active sample)
+    want = np.nanmax(np.where(rec.active, rec.hole_area, np.nan)) / 0.0254**2
+    assert np.nanmax(sh.get_ydata()) == pytest.approx(want, rel=1e-9) and want == pytest.approx(0.4352, rel=2e-3)
+    # a file in SI stays SI: MPa absolute, N, mm2
+    r_si = replace(r, firing=replace(f, units={"time": "s", "pressure": "Pa", "thrust": "N"}))
+    figs = analysis_figures(r_si)
+    assert figs["pressure.png"].axes[0].get_ylabel() == "pressure, absolute [MPa]"
+    assert figs["thrust.png"].axes[0].get_ylabel() == "thrust [N]"
+    assert figs["hole_area.png"].axes[0].get_ylabel() == "hole area [mm$^2$]"
+
+
+def test_onset_and_threshold_marked_on_a_breach():
+    from dataclasses import replace
+
+    r = make_result()
+    r = replace(r, breach=replace(r.breach, detector={**r.breach.detector, "min_breach_fraction_of_throat": 0.02}),
+                inputs={**r.inputs, "throat_area_m2": 1.1e-3})
+    figs = analysis_figures(r)
+    for name in ("pressure.png", "hole_area.png", "thrust.png"):
+        labels = [ln.get_label() for ln in figs[name].axes[0].get_lines()]
+        assert "breach onset 3.210 s" in labels, f"{name}: onset not marked, got {labels}"
+    assert figs["hole_area.png"].axes[0].get_title().endswith("breach at 3.210 s")
+    excess = figs["residuals.png"].axes[1]
+    level = [ln for ln in excess.get_lines() if ln.get_label() == "breach threshold"]
+    # 100 * 0.02 * 1.1e-3 / s_t, s_t = 1.1e-3 + 1e-5 t: 2 % at t = 0, 1.96 % at 4 s
+    assert level and 1.9 < np.nanmin(level[0].get_ydata()) <= np.nanmax(level[0].get_ydata()) <= 2.0, \
+        "the excess panel carries the threshold as a percentage of the throat"
+
+
+def test_responsive_css_for_a_phone():
+    _, html = _page()
+    style = html[html.find("<style>"):html.find("</style>")]
+    media = re.search(r"@media \(max-width: (\d+)px\) \{(.*?)\n  \}", style, re.S)
+    assert media and int(media.group(1)) >= 390, "a media query for narrow screens"
+    assert "grid-template-columns: minmax(0, 1fr)" in media.group(2), "verdict labels stack on a phone"
+    assert re.search(r"(^|\n)\s*img \{[^}]*max-width: 100%", style), "every image shrinks to the page"
+    # every table sits in a scroll box, so no table widens the page body
+    bare = re.findall(r"(?<!<div class=\"scroll\">\n)<table", html)
+    assert bare == [], f"{len(bare)} table(s) outside a scroll box"

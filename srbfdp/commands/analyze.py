@@ -15,6 +15,18 @@ if TYPE_CHECKING:  # annotations only: a bad input exits before numpy and pydant
     from ..results import AnalysisResult
 from .common import ReaderOptions, beside_design, check_target, default_report_dir, load_motor, read
 
+#: The stages ``analyze`` reports to its ``progress`` hook, in this order, and what the CLI shows for
+#: each. Reading includes the reader's cleaning and channel health (:mod:`srbfdp.io.quality`);
+#: ``plots`` is left out with ``plots=False``, the last four without ``write``.
+STAGES: dict[str, str] = {
+    "reading": "reading the firing (cleaning, channel health)",
+    "analysis": "analysing: hole area, breach, fault mode",
+    "tables": "building the tables",
+    "plots": "drawing the plots",
+    "page": "rendering index.html",
+    "writing": "writing the report folder",
+}
+
 
 @dataclass(frozen=True)
 class AnalyzeRun:
@@ -43,7 +55,10 @@ def analyze(
 ) -> AnalyzeRun:
     """Read a firing and its design, analyse it and write its report folder.
 
-    ``progress`` is an optional callable ``progress(stage: str)`` the CLI uses for its display;
+    ``progress`` is an optional callable ``progress(stage: str)`` the CLI uses for its display,
+    called as each stage of :data:`STAGES` starts (by its key); ``AnalyzeRun.timings`` holds the
+    seconds of each (``read_s``, ``analyze_s``, ``write_s`` the whole report, within it ``tables_s``,
+    ``plots_s``, ``page_s``, ``files_s``);
     ``options_path`` a YAML of analysis options (``configs/analysis-defaults.yaml`` holds the
     defaults); ``method`` and ``calibrate_until`` given here win over it. ``inputs`` are more
     entries for the result's (and so ``summary.json``'s) ``inputs`` record, after the paths and
@@ -67,14 +82,13 @@ def analyze(
     if write:
         check_target(out_dir, force, "analyze",
                      inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path, options_path, *(calibrate_on or [])])
-    tick("reading the design")
+    tick("reading")
     motor = load_motor(mpath)
     ballistic_inputs = _ballistic_inputs(motor, propellant_mass)
-    tick("reading the firing")
     firing = read(firing_path, reader, motor.ambient_pressure)
     nominal = [read(p, reader, motor.ambient_pressure) for p in (calibrate_on or [])]
     timings["read_s"] = _time.perf_counter() - t0
-    tick("reconstructing the hole area")
+    tick("analysis")
     t1 = _time.perf_counter()
     from ..diagnose.analysis import AnalyzeOptions, analyze_firing  # after the input checks: a bad input exits fast
 
@@ -98,11 +112,10 @@ def analyze(
     timings["analyze_s"] = _time.perf_counter() - t1
     report = None
     if write:
-        tick("writing the report")
         t2 = _time.perf_counter()
         from ..report.writer import write_analysis_report
 
-        report = write_analysis_report(result, out_dir, force=force, plots=plots)
+        report = write_analysis_report(result, out_dir, force=force, plots=plots, progress=tick, timings=timings)
         timings["write_s"] = _time.perf_counter() - t2
     return AnalyzeRun(result=result, motor=motor, report=report, timings=timings)
 

@@ -38,8 +38,9 @@ def calibration_text(post) -> str:
     for f, D in zip(post.firings, post.D):
         extra = f", D = {D:.3g} Pa^2/s" if D is not None else ""
         if f.level is not None:
-            extra += (f", quasi-steady level x{f.level:.4f} +- {f.level_se / f.level:.2%} (scatter along the burn "
-                      f"{f.level_scatter:.1%}, drift {f.level_trend:+.1%})")
+            extra += (f", quasi-steady level x{f.level:.4f} +- {f.level_se / f.level:.2%} (white-noise "
+                      f"{f.level_se_white / f.level:.2%}; scatter along the burn {f.level_scatter:.1%}, drift "
+                      f"{f.level_trend:+.1%}, block-mean discrepancy {f.level_discrepancy:.2%})")
         lines.append(f"  {Path(f.source).name}: {f.regime}, step {f.step * 1e3:.3g} ms x{f.decimation}, "
                      f"web scale {f.web_scale:.4f} +- {f.web_scale_sigma:.1%}{extra}")
     lines.append("identifiable:")
@@ -63,7 +64,7 @@ def run_calibrate(firing_paths, *, motor_path=None, out=None, force: bool = Fals
         Use firings that show a breach or another anomaly (refused otherwise), with a warning.
     """
     from .. import __version__
-    from ..inference.calibrate import PRIOR_STD, WEB_SIGMA, calibrate_firings
+    from ..inference.calibrate import PRIOR_STD, SPREAD_METHOD, WEB_SIGMA, calibrate_firings
     from ..io.design_save import save_design
 
     paths = [Path(p) for p in firing_paths]
@@ -118,6 +119,7 @@ def run_calibrate(firing_paths, *, motor_path=None, out=None, force: bool = Fals
             "design": str(motor_path),
             "firings": [{"path": str(p), "sha256": file_sha256(p)} for p in paths],
             "reader": (reader or ReaderOptions()).as_dict(),
+            "spread_method": SPREAD_METHOD,
             "prior_relative_std": PRIOR_STD,
             "web_sigma": WEB_SIGMA,
             "design_values": {"cstar": motor.propellant.cstar, "a_ref": [t.a_ref for t in motor.propellant.burn_rate.tabs],

@@ -33,6 +33,8 @@ class ReaderOptions:
     despike: bool = False
     sheet: str | int | None = None  # the sheet of a workbook, by name or 0-based index
     rate: float | None = None  # [Hz] sampling rate of a file with no time column (t = i / rate)
+    pressure_columns: str | None = None  # a redundant set of pressure channels, comma-separated ("P1,P2")
+    thrust_columns: str | None = None  # a redundant set of load cells, comma-separated
 
     def as_dict(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if v not in (None, False)}
@@ -78,6 +80,7 @@ def read(path: str | Path, reader: ReaderOptions | None = None, ambient_pressure
         path, time_col=r.time_col, pressure_col=r.pressure_col, thrust_col=r.thrust_col, time_unit=r.time_unit,
         pressure_unit=r.pressure_unit, thrust_unit=r.thrust_unit, pressure_gauge=r.pressure_gauge,
         ambient_pressure=ambient_pressure, thrust_path=r.thrust_path, despike=r.despike, sheet=r.sheet, rate=r.rate,
+        pressure_columns=r.pressure_columns, thrust_columns=r.thrust_columns,
     )
 
 

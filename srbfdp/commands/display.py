@@ -4,12 +4,85 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
+from ..units import IN2, LBF, MPA  # numpy only where a table needs it: the CLI imports this module early
 
-from ..units import IN2, LBF, MPA
+
+class StageStatus:
+    """A transient rich status line on stderr naming the stage a long command is in, with the
+    time it started: ``analyze 2/6: analysing: hole area, breach, fault mode (from 1.8 s)``.
+
+    Used as the ``progress(stage)`` hook of :func:`srbfdp.commands.analyze.analyze` (``labels``
+    maps its stage keys to the text shown; an unknown key is shown as it is). Shown only when
+    stderr is a terminal (``enabled`` None) or ``enabled`` is True: piped or redirected output gets
+    nothing, so logs and machine-read output stay clean; the line is erased when the command ends.
+    """
+
+    def __init__(self, command: str, labels: dict[str, str], *, expected: list[str] | None = None,
+                 enabled: bool | None = None, stream=None):
+        import sys
+
+        self.stream = stream if stream is not None else sys.stderr
+        isatty = getattr(self.stream, "isatty", None)
+        self.enabled = bool(isatty and isatty()) if enabled is None else enabled
+        self.command = command
+        self.labels = labels
+        self.expected = list(expected if expected is not None else labels)
+        self.seen: list[str] = []
+        self._status = None
+        self._spinner = None
+        self._t0 = 0.0
+
+    def __enter__(self):
+        import time
+
+        self._t0 = time.perf_counter()
+        if self.enabled:
+            from rich.console import Console
+            from rich.live import Live
+            from rich.spinner import Spinner
+
+            console = Console(file=self.stream, highlight=False)
+            self._spinner = Spinner("dots", text=f"{self.command}: starting")
+            self._status = Live(self._spinner, console=console, transient=True, refresh_per_second=8)
+            self._status.__enter__()
+        return self
+
+    def __call__(self, stage: str) -> None:
+        import time
+
+        self.seen.append(stage)
+        if self._status is None:
+            return
+        k = self.expected.index(stage) + 1 if stage in self.expected else len(self.seen)
+        n = max(len(self.expected), k)
+        at = time.perf_counter() - self._t0
+        self._spinner.update(text=f"{self.command} {k}/{n}: {self.labels.get(stage, stage)} (from {at:.1f} s)")
+        self._status.refresh()  # now, not at the next tick of the spinner
+
+    def __exit__(self, *exc):
+        if self._status is not None:
+            self._status.__exit__(*exc)
+            self._status = None
+        return False
+
+
+def analyze_stages(*, plots: bool = True, write: bool = True) -> list[str]:
+    """The stage keys :func:`srbfdp.commands.analyze.analyze` reports, in order, for these options."""
+    from .analyze import STAGES
+
+    keys = list(STAGES)
+    if not plots:
+        keys.remove("plots")
+    if not write:
+        keys = keys[:2]
+    return keys
+
+
 def print_prediction(run, console) -> None:
     """The screen summary of ``predict`` (rich table), notes first-class; ``run`` a
     :class:`~srbfdp.commands.predict.PredictRun`."""
+    import numpy as np
+
     series = run.series
     from rich.table import Table
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -86,8 +87,9 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
         cuts = sorted(float(a) for a in at_list)
     else:
         cuts = [at]
-    series = predict_series(firing, motor, cuts, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
-                            compare=compare, full=full)
+    with _progress_bar(len(cuts) if len(cuts) > 1 else 0) as advance:
+        series = predict_series(firing, motor, cuts, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
+                                compare=compare, full=full, progress=advance)
     timings["predict_s"] = _time.perf_counter() - tt - timings["read_s"]
     report = None
     if write:
@@ -97,3 +99,19 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
                                                  "to_s": to, "model": model, "samples": samples,
                                                  "reader": reader.as_dict() if reader is not None else {}})
     return PredictRun(series=series, report=report, timings=timings)
+
+
+@contextmanager
+def _progress_bar(n: int):
+    """A rich progress bar on stderr over ``n`` cut-offs (none for one cut-off); yields the
+    ``progress(i, n)`` callback of :func:`srbfdp.prognose.predict.predict_series`."""
+    if n < 2:
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("predict: cut-offs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task("cut-offs", total=n)
+        yield lambda i, total: bar.update(task, completed=i)

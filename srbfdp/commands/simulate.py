@@ -85,6 +85,12 @@ def simulate_to_file(
 
         if process_noise:
             raise OptionError("process noise needs the ode solver", field="process noise")
+        noz = motor.nozzle
+        if noz.erosion_coefficient or noz.slag_coefficient:
+            # the self-consistent iteration has only the ablation law: refuse rather than drop Eq. 38
+            raise OptionError(
+                f"the design's throat erosion/slag coefficients ({noz.erosion_coefficient:g} m/(s Pa), "
+                f"{noz.slag_coefficient:g} m Pa/s) need the ode solver", field="solver")
         sim = simulate_self_consistent(motor, duration=duration, rate=rate, fault=spec)
     else:
         raise OptionError(f"unknown solver {solver!r}; use ode or self-consistent", field="solver")

@@ -16,7 +16,7 @@ from ..numerics.sampling import decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
 from . import calibration as cal
-from . import faultmode, onset
+from . import evidence, faultmode, onset
 from . import reconstruct as rc
 from .plausibility import check_plausibility
 from ..numerics.threads import one_blas_thread
@@ -145,19 +145,21 @@ def analyze_firing(
         cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
         det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
-        return web_ref, level_sigma, rec, cal_sigma, det
+        ev = _evidence(t, rec, motor, block, level_sigma, 1.0)
+        return web_ref, level_sigma, rec, cal_sigma, det, ev
 
-    web_ref, level_sigma, rec, cal_sigma, det = reconstruct_and_detect(calib)
-    if (det.detected and not nominal and baseline is None and options.calibrate_until is None
-            and calib.window_s is not None and det.onset_s < calib.window_s[1]):
+    web_ref, level_sigma, rec, cal_sigma, det, ev = reconstruct_and_detect(calib)
+    early = [e for e in ((ev[1].onset_s if _found(ev) else None), (det.onset_s if det.detected else None))
+             if e is not None and calib.window_s is not None and e < calib.window_s[1]]
+    if early and not nominal and baseline is None and options.calibrate_until is None:
         # the hole opened inside the default nominal window and biased the flow scale: calibrate
         # again on the firing up to two blocks before the onset, and read the hole again
-        until = max(det.onset_s - 2 * block, window.settled + 5 * block)
+        until = max(min(early) - 2 * block, window.settled + 5 * block)
         calib = cal.calibrate(t, p, motor, window, thrust=F, until=until, method=options.method,
                               source=f"self until {until:.3g} s (before the onset)", use_web=options.web_calibration)
         notes.append(f"the breach opened inside the default calibration window: calibrated again on the firing up to "
                      f"{until:.3g} s")
-        web_ref, level_sigma, rec, cal_sigma, det = reconstruct_and_detect(calib)
+        web_ref, level_sigma, rec, cal_sigma, det, ev = reconstruct_and_detect(calib)
     if baseline is not None:
         past = rec.active & ((rec.web > baseline.web[-1]) | (rec.web < baseline.web[0]))
         if past.any():
@@ -172,9 +174,19 @@ def analyze_firing(
     # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
     det_neg = onset.detect_onset(t, -rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
-    anomaly = det.detected or det_neg.detected
-    sign = 1.0 if det.detected else -1.0
-    on = det.onset_s if det.detected else det_neg.onset_s
+    # the decision is the breach evidence (a change point against a smooth unknown baseline); the
+    # CUSUM stays as the alarm a sequential monitor would have raised
+    ev_neg = _evidence(t, rec, motor, block, level_sigma, -1.0)
+    # a throat or burning-area change that is smooth enough for the baseline to take may still be
+    # seen by the CUSUM; it raises an anomaly for the fault mode (which needs the load cell to name
+    # a nozzle anomaly), never a breach by itself
+    anomaly = _found(ev) or _found(ev_neg) or det.detected or det_neg.detected
+    sign = 1.0 if det.detected else -1.0 if det_neg.detected else 1.0 if _found(ev) else -1.0 if _found(ev_neg) else 1.0
+    if _found(ev):
+        ev = (ev[0], _onset_estimate(ev[1], det))
+    breach_found = _breach(ev, det)
+    on = (ev[1].onset_s if _found(ev) else ev_neg[1].onset_s if _found(ev_neg)
+          else det.onset_s if det.detected else det_neg.onset_s)
 
     by_dir = None
     if F is not None:
@@ -192,8 +204,14 @@ def analyze_firing(
         block_s=block, sites=motor.fault_sites, throat_area0=s_t0, excess_sign=sign,
         exponent=motor.propellant.burn_rate.exponent(p), pressure_channel=firing.columns.get("pressure"),
     )
+    if fm.mode in ("case_breach", "undetermined") and not breach_found:
+        # the CUSUM alarmed on an excess the smooth baseline explains: no breach, and no other mode
+        p_b = ev[1].probability if ev is not None else 0.0
+        fm = faultmode.FaultModeResult(
+            "nominal", f"the effective throat departs from the nominal throat only as smoothly as the design's "
+                       f"burning-area uncertainty allows (probability of a breach {p_b:.2g})", chi2=fm.chi2)
     site = _site(motor, fm.site)
-    detected = det.detected and fm.mode in ("case_breach", "undetermined")
+    detected = breach_found and fm.mode in ("case_breach", "undetermined")
     if fm.mode == "nozzle_anomaly" and by_dir is not None:
         # the throat changed: read the hole against the throat the load cell sees
         rec = rc.reconstruct(
@@ -201,13 +219,33 @@ def analyze_firing(
             flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
             throat=savgol_smooth(t, by_dir["radial"], block),
         )
+        # the load cell's throat has its own shape error (C_F model, load-cell calibration)
+        # a breach beside the nozzle anomaly needs the evidence both against the ablation law's throat
+        # and against the load cell's
+        first = breach_found
         det2 = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                   delta=options.delta, threshold=options.threshold)
-        detected = det2.detected
+        ev2 = _evidence(t, rec, motor, block, level_sigma, 1.0, extra_shape=evidence.SHAPE_FLOOR)
+        if ev2 is not None:
+            ev = ev2
+        detected = first and _breach(ev, det2)
         notes.append("nozzle anomaly: the hole area is read against the thrust-derived throat")
     if fm.mode == "undetermined" and len(motor.fault_sites) > 1:
         notes.append("several fault sites and no thrust: the breached site cannot be told")
+    if detected:
+        after = rec.active & (t >= ev[1].onset_s)
+        if not (after.any() and np.max(rec.hole_area[after]) > options.delta * s_t0):
+            # a change point, but the hole it reads stays below the smallest breach of interest
+            detected = False
+            notes.append(f"a change of the flow at {ev[1].onset_s:.3g} s reads as a hole below {options.delta:.0%} of the "
+                         "throat (the smallest breach of interest): not reported as a breach")
+            fm = faultmode.FaultModeResult("nominal", "no breach of interest: the change point reads as a hole below "
+                                           f"{options.delta:.0%} of the throat", chi2=fm.chi2)
     hole = np.where(rec.active | (t > t[rec.active][-1] if rec.active.any() else False), rec.hole_area, 0.0)
+    if rec.active.any():  # nothing is read before the chamber settled
+        before = t < t[rec.active][0]
+        rec = replace(rec, hole_area_lo=np.where(before, 0.0, rec.hole_area_lo),
+                      hole_area_hi=np.where(before, 0.0, rec.hole_area_hi))
     if not detected:
         site_for_thrust = None
     else:
@@ -219,13 +257,18 @@ def analyze_firing(
     i_max = int(np.argmax(np.where(rec.active, hole, -np.inf))) if rec.active.any() else 0
     breach = Breach(
         detected=bool(detected),
-        onset_s=(det.onset_s if detected else None),
+        onset_s=(ev[1].onset_s if detected else None),
+        probability=(ev[1].probability if ev is not None else None),
+        onset_interval_s=(tuple(ev[1].onset_interval_s) if detected and ev[1].onset_interval_s else None),
+        detection_limit=(ev[1].detection_limit if ev is not None else {}),
         max_hole_area_m2=float(max(hole[i_max], 0.0)) if rec.active.any() else 0.0,
         time_of_max_s=float(t[i_max]) if detected else None,
         site=(site.name if (detected and site is not None) else None),
         site_confidence=(fm.site_confidence if detected else None),
         site_scores=fm.site_scores if detected else {},
-        detector={**det.as_dict(), "overpressure_alarm_s": det_neg.alarm_s, "fault_mode_chi2": fm.chi2},
+        detector={**det.as_dict(), "overpressure_alarm_s": det_neg.alarm_s, "fault_mode_chi2": fm.chi2,
+                  "evidence": ev[1].as_dict() if ev is not None else None,
+                  "overpressure_probability": ev_neg[1].probability if ev_neg is not None else None},
     )
     sel = (t >= window.ignition) & (t <= window.action_end)
     dead = _dead_channel(firing, "thrust")
@@ -251,6 +294,44 @@ def analyze_firing(
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
+
+
+def _evidence(t, rec, motor: Motor, block: float, level_sigma: float, sign: float, extra_shape: float = 0.0):
+    """((tb, xb, wb, kwargs), Evidence) of :mod:`.evidence` for ``sign`` * the hole, or None (too few blocks)."""
+    inputs = evidence.block_inputs(t, rec, motor, block, level_sigma, sign, extra_shape)
+    tb, xb, wb, kw = inputs
+    ev = evidence.breach_evidence(tb, xb, wb, **kw)
+    return None if ev is None else (inputs, ev)
+
+
+def _onset_estimate(ev: evidence.Evidence, det) -> evidence.Evidence:
+    """The onset point estimate: the CUSUM's change point (Page 1954, refined by its regression) when it
+    alarmed, else the evidence's posterior median.
+
+    The posterior median of a hole that grows smoothly from a small size is pulled early (an early
+    onset with slow growth fits nearly as well); the CUSUM dates the change where the excess took
+    off. The reported interval is widened to hold the point estimate.
+    """
+    iv = ev.onset_interval_s
+    if det.detected and det.onset_s is not None and iv is not None:
+        # the interval is widened to hold the point estimate it is reported with
+        lo, hi = min(iv[0], float(det.onset_s)), max(iv[1], float(det.onset_s))
+        return replace(ev, onset_s=float(det.onset_s), onset_interval_s=(lo, hi))
+    return ev
+
+
+def _breach(ev, det) -> bool:
+    """The breach decision: the CUSUM alarm confirmed by the evidence (P >= DECISION), or decisive evidence
+    (P >= DECISIVE) where the CUSUM's growing web-end allowance kept it silent (a late breach)."""
+    if ev is None or ev[1].onset_s is None:
+        return False
+    p_b = ev[1].probability
+    return (det.detected and p_b >= evidence.DECISION) or p_b >= evidence.DECISIVE
+
+
+def _found(ev) -> bool:
+    """Whether the evidence declares the change point (posterior probability at least the decision)."""
+    return ev is not None and ev[1].probability >= evidence.DECISION and ev[1].onset_s is not None
 
 
 def _dead_channel(firing: Firing, role: str) -> str | None:

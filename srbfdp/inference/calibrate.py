@@ -41,12 +41,19 @@ What the data identify:
   :mod:`.track`).
 
 The combination is Gaussian in l = (ln c*/c*_d, ln a/a_d): the prior N(0, :data:`PRIOR_STD`^2)
-each; the dynamic posterior of (u1, u2) of every resolved firing (pooled: one coefficient vector,
-one D per firing, Eq. 13-16 iterated), mapped to l by the delta method
-(l_c = ln u1, l_a = ln f + ln u2 - 2 ln u1); the web measurement l_a = ln f_w of each firing;
-and for firings sampled too coarsely for the dynamics (``lambda h > 1``: every sample is in
-equilibrium) the quasi-steady level l_c + l_a = ln(f y), y the time mean of
-``(pdot - X1 - X3)/X2`` over the burn, with its standard error from the lag-1 autocorrelation of y.
+each; the tail-off c* of the resolved firings, l_c = ln u1 (pooled fit: one coefficient vector,
+one D per firing, Eq. 13-16 iterated); the web measurement l_a = ln f_w of each firing;
+and for every firing the quasi-steady level l_c + l_a = ln(f L), L the level of
+``y = (pdot - X1 - X3)/X2`` over the burn (spread below).
+
+Spreads (issue 13): the white-noise posterior of Eq. 16 treats the samples as independent draws
+about the model; the model error is correlated along the burn, and it gave a_ref*c* x0.9961 +-
+0.01 % on an exact-design LDPM firing. So the level (a c*) and the ablation drift w come from the
+regression of y on (1, throat drift) over the burn, for resolved firings too (their u2/u1b is
+kept in ``dynamic_coefficients`` but not used), and c* alone from u1 of the tail-off; their spreads
+are cluster-robust sandwiches over :data:`LEVEL_BLOCKS` equal-time blocks plus a discrepancy
+from the block means of the residual (:func:`_quasi_steady_level`, :data:`SPREAD_METHOD`).
+Measured by ``benchmarks/calibrate_coverage.py``.
 
 Sensor noise: block means (:func:`.track.choose_decimation`, ``lambda n h <= 0.1``), the block
 variance factor passed to the D estimate, and D corrected for ``2 sigma^2/(n^2 h)``.
@@ -84,6 +91,17 @@ ABLATION_IDENTIFIED_SD = 0.3
 DYNAMIC_MAX_LAMBDA_H = 0.3
 #: Tail-off data are used while p exceeds this multiple of the ambient pressure (choked flow) [-].
 TAIL_PRESSURE_RATIO = 3.0
+#: Equal-time blocks of the burn (and of the tail-off) for the block sandwich and the
+#: discrepancy of the spreads (10-30 batches: Schmeiser, Oper. Res. 30, 556, 1982) [-].
+LEVEL_BLOCKS = 10
+#: How the spreads are made (recorded in the summary and the calibrated design).
+SPREAD_METHOD = (
+    "a_ref*c* and the nozzle ablation scale from the regression of the quasi-steady level y(t) on "
+    "(1, throat drift) over the burn, c* alone from the tail-off blow-down (Eq. 13-16), a_ref from the "
+    "burn time; spreads: cluster-robust sandwich over 10 equal-time blocks of the burn and of the "
+    "tail-off (Liang & Zeger 1986; batch-means long-run variance, Newey & West 1987) instead of the "
+    "white-noise posterior, plus for the level a model discrepancy equal to the block means of its "
+    "residual, counted as one effective sample (Kennedy & O'Hagan 2001; Brynjarsdottir & O'Hagan 2014)")
 
 
 @dataclass(frozen=True)
@@ -105,6 +123,8 @@ class FiringEvidence:
     level_se: float | None = None
     level_scatter: float | None = None  # relative std of y along the burn [-]
     level_trend: float | None = None  # relative change of y over the burn (linear fit) [-]
+    level_discrepancy: float | None = None  # relative std of the level's block-mean residual [-]
+    level_se_white: float | None = None  # the level's white-noise one-sigma, for comparison [-]
     dynamic_mean: np.ndarray | None = None  # this firing alone: (u1, u1 w, u2, u3)
     dynamic_std: np.ndarray | None = None
     notes: tuple[str, ...] = ()
@@ -112,7 +132,8 @@ class FiringEvidence:
     def as_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ("source", "regime", "step", "decimation", "relaxation_rate",
                                            "web_scale", "web_scale_sigma", "burnout", "D", "sensor_noise_std",
-                                           "level", "level_se", "level_scatter", "level_trend")}
+                                           "level", "level_se", "level_scatter", "level_trend",
+                                           "level_discrepancy", "level_se_white")}
         d["span_s"] = list(self.span)
         if self.dynamic_mean is not None:
             d["dynamic_alone"] = {"names": list(COEF_NAMES), "mean": self.dynamic_mean.tolist(),
@@ -167,6 +188,7 @@ class CalibrationPosterior:
             "identifiable": self.identifiable,
             "firings": [f.as_dict() for f in self.firings],
             "dynamic_coefficients": self.dynamic_coefficients,
+            "spread_method": SPREAD_METHOD,
             "notes": list(self.notes),
         }
 
@@ -319,8 +341,109 @@ def _pooled_fit(incs, vfs, m0, P0, max_iter=100, tol=1e-10):
     return c, 0.5 * (cov + cov.T), Ds
 
 
-def _quasi_steady_level(t, p, motor, bw, terms, rate_scale):
-    """y = (pdot - X1 - X3)/X2 over the burn: its time mean, standard error, scatter and trend."""
+def _pooled_sandwich(incs, Ds, c, cov, burnouts):
+    """:func:`block_sandwich` of the pooled fit: the scores ``(h/D_f) U_k e_k`` summed over
+    :data:`LEVEL_BLOCKS` equal-time blocks of each firing's burn and of its tail-off (after
+    ``burnouts``), the posterior covariance ``cov`` (prior included) as the bread."""
+    Xs, es, labels, off = [], [], [], 0
+    for inc, D, t_bo in zip(incs, Ds, burnouts):
+        U = inc.U[:, 0, :]
+        es.append(inc.r[:, 0] - U @ c)
+        Xs.append(U * (inc.h / D))
+        tail = inc.t_mid > t_bo
+        lab = np.empty(inc.K, dtype=int)
+        for k, part in enumerate((~tail, tail)):
+            if part.any():
+                lab[part] = time_blocks(inc.t_mid[part], LEVEL_BLOCKS) + k * LEVEL_BLOCKS
+        labels.append(lab + off)
+        off += 2 * LEVEL_BLOCKS
+    return block_sandwich(np.concatenate(Xs), np.concatenate(es), np.concatenate(labels), bread=cov)
+
+
+def _tail_discrepancy_var(incs, c, burnouts):
+    """Variance of u1 from the tail-off's model discrepancy, as for the level (:func:`_quasi_steady_level`).
+
+    In the tail-off only the throat column X1 of u1 is non-zero, so a discrepancy with the
+    block-mean residual ``sigma_d^2 = mean_b ebar_b^2`` of each firing, counted as one
+    effective sample, gives ``var u1 = 1 / sum_f (mean_b Xbar_fb^2 / sigma_d,f^2)`` [-].
+    """
+    info = 0.0
+    for inc, t_bo in zip(incs, burnouts):
+        tail = inc.t_mid > t_bo
+        if tail.sum() < 2 * LEVEL_BLOCKS:
+            continue
+        U = inc.U[tail, 0, :]
+        e = inc.r[tail, 0] - U @ c
+        b = time_blocks(inc.t_mid[tail], LEVEL_BLOCKS)
+        nb = np.bincount(b, minlength=LEVEL_BLOCKS).astype(float)
+        ok = nb > 0
+        ebar = (np.bincount(b, e, minlength=LEVEL_BLOCKS) / np.maximum(nb, 1))[ok]
+        xbar = (np.bincount(b, U[:, 0], minlength=LEVEL_BLOCKS) / np.maximum(nb, 1))[ok]
+        sig2 = float(np.mean(ebar ** 2))
+        if sig2 > 0:
+            info += float(np.mean(xbar ** 2)) / sig2
+    return 1.0 / info if info > 0 else 0.0
+
+
+def block_sandwich(X, e, blocks, bread=None):
+    """Cluster-robust covariance of a least-squares fit over contiguous blocks [units of coef^2].
+
+    ``cov = B/(B-M) (X^T X)^-1 [sum_b (X_b^T e_b)(X_b^T e_b)^T] (X^T X)^-1`` (Liang & Zeger 1986;
+    for contiguous blocks of a series the batch-means / block form of the Newey-West long-run
+    variance, Newey & West 1987): residuals correlated within a block, as the model error is,
+    count once per block instead of once per sample. ``bread`` replaces ``(X^T X)^-1`` (a
+    weighted or prior-regularised fit). X (K, M), e (K,), blocks (K,) integer block labels.
+    """
+    X = np.asarray(X, dtype=float)
+    e = np.asarray(e, dtype=float)
+    _, b = np.unique(blocks, return_inverse=True)
+    B, M = int(b.max()) + 1, X.shape[1]
+    s = np.zeros((B, M))
+    np.add.at(s, b, X * e[:, None])
+    Ai = np.linalg.inv(X.T @ X) if bread is None else bread
+    cov = Ai @ (s.T @ s) @ Ai * (B / max(B - M, 1))
+    return 0.5 * (cov + cov.T)
+
+
+def time_blocks(t, n_blocks: int):
+    """Labels 0..n_blocks-1 of ``n_blocks`` equal-time contiguous blocks of the sorted times ``t``."""
+    t = np.asarray(t, dtype=float)
+    span = max(float(t[-1] - t[0]), 1e-300)
+    return np.minimum(((t - t[0]) / span * n_blocks).astype(int), n_blocks - 1)
+
+
+@dataclass(frozen=True)
+class LevelFit:
+    """The quasi-steady level regression of one firing (:func:`_quasi_steady_level`)."""
+
+    level: float  # L = (a c*)/(abar c*_d) at the start of the burn [-]
+    level_sd: float  # its one-sigma, sandwich and discrepancy [-]
+    level_sd_white: float  # the white-noise (independent samples) one-sigma, for comparison [-]
+    ablation_scale: float | None  # w = v/v_ref of the basis (with_ablation) [-]
+    ablation_sd: float | None
+    scatter: float  # relative std of y along the burn [-]
+    trend: float  # relative change of y over the burn (linear fit) [-]
+    discrepancy: float  # relative std of the block-mean residual (the low-frequency model error) [-]
+
+
+def _quasi_steady_level(t, p, motor, bw, terms, rate_scale, with_ablation=False, n_blocks=None) -> LevelFit:
+    """The level y = (pdot - X1 - X3)/X2 over the burn, regressed on 1 (and the throat drift).
+
+    With the throat ``s_t = s_t0 + w Delta s_t`` (Delta s_t of the basis law) Eq. 20 gives
+    ``y_k = L + (w - 1) q_k + e_k``, ``q_k = X1b_k/X2_k`` (the ablation column over the
+    generation column; dimensionless), L the level (a c*)/(abar c*_d). Least squares in (L, w).
+    Its spread (issue 13) carries the model error, which is correlated along the burn:
+
+    * the cluster-robust sandwich :func:`block_sandwich` over :data:`LEVEL_BLOCKS` equal-time
+      blocks (correlation shorter than a block);
+    * plus a discrepancy: the block means of the residual, ``sigma_d^2 = mean_b ebar_b^2``, taken
+      as a model error that does not average out over the record (n_eff = 1 at the block scale;
+      Kennedy & O'Hagan, J. R. Stat. Soc. B 63, 425, 2001; Brynjarsdottir & O'Hagan, Inverse
+      Problems 30, 114007, 2014): ``cov += sigma_d^2 (Xbar^T Xbar / B)^-1`` with Xbar the block
+      means of (1, q). A grain whose S_b departs from the design's along the web, erosive
+      burning, a head-end gauge or a drifting sensor shows here; a constant S_b or gauge
+      offset cannot show anywhere and is not covered.
+    """
     from ..diagnose.reconstruct import derivative_window
 
     t = np.asarray(t, dtype=float)
@@ -332,20 +455,41 @@ def _quasi_steady_level(t, p, motor, bw, terms, rate_scale):
     model = eq20_parameter_model(terms, motor, t, p, rate_scale=rate_scale, burnout=bw.burnout, p_burnout=p_bo)
     t_end = bw.burnout - max(0.01 * burn_time, 3 * h)
     sel = (t >= bw.settled) & (t <= t_end) & (terms.burn_area > 0)
-    if sel.sum() < 5:
-        raise InputError("fewer than 5 burning samples for the quasi-steady level", source=None, field="pressure")
+    n_blocks = LEVEL_BLOCKS if n_blocks is None else n_blocks
+    if sel.sum() < max(5, 3 * n_blocks):
+        raise InputError(f"fewer than {max(5, 3 * n_blocks)} burning samples for the quasi-steady level",
+                         source=None, field="pressure")
     U = model.basis(p[sel][:, None], t[sel])[:, 0, :]
     y = (dpdt[sel] - U[:, 1] - U[:, 2] - U[:, 4]) / U[:, 3]
     ts = t[sel]
-    wts = np.gradient(ts)
-    mean = float(np.sum(wts * y) / np.sum(wts))
-    d = y - mean
-    rho1 = float(np.sum(d[1:] * d[:-1]) / max(np.sum(d * d), 1e-300))
-    rho1 = min(max(rho1, 0.0), 0.999)
-    n_eff = max(y.size * (1 - rho1) / (1 + rho1), 1.0)
-    se = float(np.std(y, ddof=1) / np.sqrt(n_eff))
+    q = U[:, 2] / U[:, 3]
+    X = np.stack([np.ones_like(y), q], axis=1) if with_ablation and np.ptp(q) > 0 else np.ones((y.size, 1))
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    e = y - X @ coef
+    blocks = time_blocks(ts, n_blocks)
+    cov = block_sandwich(X, e, blocks)
+    # the low-frequency part of the residual: its block means
+    nb = np.bincount(blocks, minlength=n_blocks).astype(float)
+    ebar = np.bincount(blocks, e, minlength=n_blocks) / nb
+    Xbar = np.stack([np.bincount(blocks, X[:, j], minlength=n_blocks) / nb for j in range(X.shape[1])], axis=1)
+    sig_d2 = float(np.mean(ebar ** 2))
+    cov = cov + sig_d2 * np.linalg.inv(Xbar.T @ Xbar / n_blocks)
+    white = float(np.sqrt(np.sum(e * e) / max(y.size - X.shape[1], 1) * np.linalg.inv(X.T @ X)[0, 0]))
+    mean = float(coef[0])
     slope = np.polyfit(ts - ts[0], y, 1)[0]
-    return mean, se, float(np.std(y) / mean), float(slope * (ts[-1] - ts[0]) / mean)
+    w = w_sd = None
+    if X.shape[1] == 2:
+        w, w_sd = float(1.0 + coef[1]), float(np.sqrt(cov[1, 1]))
+    return LevelFit(mean, float(np.sqrt(cov[0, 0])), white, w, w_sd, float(np.std(y) / mean),
+                    float(slope * (ts[-1] - ts[0]) / mean), float(np.sqrt(sig_d2)) / mean)
+
+
+def _add_level(Lam, eta, lv: LevelFit, rate_scale):
+    """The level measures l_c + l_a = ln(rate_scale L) with relative one-sigma level_sd/L."""
+    sig = lv.level_sd / lv.level
+    H = np.array([1.0, 1.0])
+    Lam += np.outer(H, H) / sig ** 2
+    eta += H * np.log(rate_scale * lv.level) / sig ** 2
 
 
 @one_blas_thread
@@ -399,18 +543,19 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
             inc, n_dec, span, sigma2 = _dynamic_increments(t, p, motor, bw, terms, lam, h, rate_scale)
             dyn_incs.append(inc)
             dyn_vf.append(block_average_variance_factor(n_dec))
-            dyn_info.append((src, bw, f_w, w_sig, lam, h, n_dec, span, sigma2, fnotes))
+            # the level and the ablation drift from the burn's level regression (its spread
+            # carries the model error; the burn's dynamic u2/u1b ties the level to a relaxation
+            # rate an unexcited chamber does not identify)
+            lv = _quasi_steady_level(t, p, motor, bw, terms, rate_scale, with_ablation=True)
+            dyn_info.append((src, bw, f_w, w_sig, lam, h, n_dec, span, sigma2, fnotes, lv))
         else:
-            y, se, scatter, trend = _quasi_steady_level(t, p, motor, bw, terms, rate_scale)
-            ly = np.log(rate_scale * y)
-            sig = se / y
-            H = np.array([1.0, 1.0])
-            Lam += np.outer(H, H) / sig ** 2
-            eta += H * ly / sig ** 2
+            lv = _quasi_steady_level(t, p, motor, bw, terms, rate_scale)
+            _add_level(Lam, eta, lv, rate_scale)
             evidence.append(FiringEvidence(
                 source=src, regime=regime, step=h, decimation=1, relaxation_rate=lam, web_scale=f_w,
-                web_scale_sigma=w_sig, span=(bw.settled, bw.burnout), burnout=bw.burnout, level=y, level_se=se,
-                level_scatter=scatter, level_trend=trend, notes=tuple(fnotes)))
+                web_scale_sigma=w_sig, span=(bw.settled, bw.burnout), burnout=bw.burnout, level=lv.level,
+                level_se=lv.level_sd, level_scatter=lv.scatter, level_trend=lv.trend,
+                level_discrepancy=lv.discrepancy, level_se_white=lv.level_sd_white, notes=tuple(fnotes)))
 
     dynamic_coefficients = None
     abl_scale = abl_std = None
@@ -423,37 +568,49 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
         except ConvergenceError as exc:
             raise ConvergenceError(f"calibration: {exc}") from None
         u1, u1b, u1w, u2 = c[0], c[1], c[2], c[3]
-        if min(u1, u1b, u2) <= 0:
-            notes.append(f"dynamic fit gave non-physical coefficients (u = {np.round(c, 4).tolist()}): the "
+        if u1 <= 0:  # only u1 (the tail-off c*) is used
+            notes.append(f"dynamic fit gave a non-physical tail-off coefficient (u = {np.round(c, 4).tolist()}): the "
                          "resolved firings were used through their quasi-steady level instead")
             post = calibrate_firings(firings, motor, prior_std=prior_std, web_sigma=web_sigma, quasi_steady_only=True)
             return dataclasses.replace(post, notes=tuple(notes) + post.notes)
-        # (u1, u1b, u2) -> (l_c, l_a): l_c = ln u1, l_a = ln rate_scale + ln u2 - ln u1b - ln u1
-        J = np.array([[1.0 / u1, 0.0, 0.0], [-1.0 / u1, -1.0 / u1b, 1.0 / u2]])
-        C = J @ cov[np.ix_([0, 1, 3], [0, 1, 3])] @ J.T
-        ld = np.array([np.log(u1), np.log(rate_scale) + np.log(u2) - np.log(u1b) - np.log(u1)])
-        Ci = np.linalg.inv(C)
-        Lam += Ci
-        eta += Ci @ ld
-        # ablation scale w = (u1b w)/u1b
-        Jw = np.array([-u1w / u1b ** 2, 1.0 / u1b])
-        abl_scale = float(u1w / u1b)
-        abl_std = float(np.sqrt(Jw @ cov[np.ix_([1, 2], [1, 2])] @ Jw))
+        # c* alone from the tail-off: l_c = ln u1, its spread from the block sandwich
+        cov_s = _pooled_sandwich(dyn_incs, Ds, c, cov, [info[1].burnout for info in dyn_info])
+        burnouts = [info[1].burnout for info in dyn_info]
+        var_c = (float(cov_s[0, 0]) + _tail_discrepancy_var(dyn_incs, c, burnouts)) / u1 ** 2
+        Lam[0, 0] += 1.0 / var_c
+        eta[0] += np.log(u1) / var_c
+        # the level of every resolved firing, and the ablation scale w: inverse-variance mean of
+        # the firings' level regressions (one nozzle law)
+        ws = []
+        for info in dyn_info:
+            lv = info[-1]
+            _add_level(Lam, eta, lv, rate_scale)
+            if lv.ablation_scale is not None and lv.ablation_sd > 0:
+                ws.append((lv.ablation_scale, lv.ablation_sd))
+        if ws:
+            wv = np.array([1.0 / s ** 2 for _, s in ws])
+            abl_scale = float(np.sum(wv * np.array([w for w, _ in ws])) / np.sum(wv))
+            abl_std = float(1.0 / np.sqrt(np.sum(wv)))
         sd = np.sqrt(np.diag(cov))
         dynamic_coefficients = {
             "names": list(COEF_NAMES), "mean": c.tolist(), "std": sd.tolist(),
             "correlation": (cov / np.outer(sd, sd)).tolist(), "rate_scale_abar_over_a_design": rate_scale,
+            "std_white_noise": sd.tolist(), "std_block_sandwich": np.sqrt(np.diag(cov_s)).tolist(),
+            "used": "u_cstar_transient (c* from the tail-off) only; the level and the ablation come from the "
+                    "level regression",
             "u_a_note": "u_a (the -a p term) is not identified: its posterior is its prior"
             if sd[4] > 0.9 * prior_std else "u_a informed by the data",
         }
-        for inc, vf, D_est, (src, bw, f_w, w_sig, lam, h, n_dec, span, sigma2, fnotes) in zip(
+        for inc, vf, D_est, (src, bw, f_w, w_sig, lam, h, n_dec, span, sigma2, fnotes, lv) in zip(
                 dyn_incs, dyn_vf, Ds, dyn_info):
             D_proc = max(D_est * vf - 2.0 * sigma2 / (n_dec * n_dec * h), 0.0) / vf
             D_list[src] = D_proc
             evidence.append(FiringEvidence(
                 source=src, regime="dynamic", step=h, decimation=n_dec, relaxation_rate=lam, web_scale=f_w,
                 web_scale_sigma=w_sig, span=span, burnout=bw.burnout, D=D_proc,
-                sensor_noise_std=float(np.sqrt(sigma2)), notes=tuple(fnotes)))
+                sensor_noise_std=float(np.sqrt(sigma2)), level=lv.level, level_se=lv.level_sd,
+                level_scatter=lv.scatter, level_trend=lv.trend, level_discrepancy=lv.discrepancy,
+                level_se_white=lv.level_sd_white, notes=tuple(fnotes)))
     order = {src: i for i, (_, _, src, *_) in enumerate(prep)}
     evidence.sort(key=lambda e: order[e.source])
 

@@ -123,8 +123,10 @@ def clean_time(table: RawTable, col: str, unit: str | None, notes: list[str]):
 
 
 def clean_channel(table, col, values, t, rows, role, notes):
-    """Bridge short NaN gaps; returns (values, flags)."""
-    x = values[rows]
+    """Bridge short NaN gaps; returns (values, flags). ``values`` itself is never changed."""
+    # rows are increasing row indices, so as many as the values are all of them: no gathered copy
+    # (an array of the caller's is copied below before it is written)
+    x = values if rows.size == values.size and values.flags.writeable else values[rows]
     inf = np.isinf(x)
     if inf.any():
         x = np.where(inf, np.nan, x)
@@ -152,6 +154,8 @@ def clean_channel(table, col, values, t, rows, role, notes):
             source=table.source,
             field=col,
         )
+    if x is values:
+        x = x.copy()
     x[miss] = np.interp(t[miss], t[~miss], x[~miss])
     flags |= miss
     notes.append(
@@ -186,14 +190,18 @@ def hampel_spikes(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(x.size, bool), x.copy()
     from scipy import ndimage  # here, not at import: a bad input exits before scipy loads
 
-    med = ndimage.median_filter(x, size=HAMPEL_WINDOW, mode="nearest")
-    dev = np.abs(x - med)
-    mad = ndimage.median_filter(dev, size=HAMPEL_WINDOW, mode="nearest")
+    # the global scales first: their temporary copies are gone before the rolling median's arrays
     lo, hi = np.percentile(x, [0.5, 99.5])
-    noise = 1.4826 * np.median(np.abs(np.diff(x))) / np.sqrt(2.0)
+    step = np.diff(x)
+    np.abs(step, out=step)
+    noise = 1.4826 * np.median(step, overwrite_input=True) / np.sqrt(2.0)
+    del step
     floor = max(HAMPEL_K_GLOBAL * noise, HAMPEL_FLOOR * (hi - lo))
-    thr = np.maximum(HAMPEL_K * 1.4826 * mad, floor)
-    out = dev > thr
+    med = ndimage.median_filter(x, size=HAMPEL_WINDOW, mode="nearest")
+    dev = np.subtract(x, med)
+    np.abs(dev, out=dev)
+    out = _above_local_mad(dev, floor)
+    del dev
     if out.any():
         starts, lengths = _runs(out)
         for_long = lengths > HAMPEL_MAX_RUN
@@ -203,6 +211,26 @@ def hampel_spikes(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             np.add.at(long_mask, starts[for_long] + lengths[for_long], -1)
             out &= ~np.cumsum(long_mask[:-1]).astype(bool)
     return out, med
+
+
+def _above_local_mad(dev: np.ndarray, floor: float) -> np.ndarray:
+    """``dev > max(HAMPEL_K 1.4826 MAD_i, floor)``, MAD_i the centred ``HAMPEL_WINDOW``-sample median
+    of ``dev`` (``mode="nearest"``). The threshold is never below ``floor``, so the local MAD is
+    needed only where ``dev`` exceeds it (a few samples): computed there, the same medians as the
+    full rolling filter; when many samples do, the full filter is cheaper."""
+    cand = np.flatnonzero(dev > floor)
+    if cand.size > dev.size // 16:
+        from scipy import ndimage
+
+        mad = ndimage.median_filter(dev, size=HAMPEL_WINDOW, mode="nearest")
+        return dev > np.maximum(HAMPEL_K * 1.4826 * mad, floor)
+    half = HAMPEL_WINDOW // 2
+    near = np.arange(-half, half + 1)
+    windows = dev[np.clip(cand[:, None] + near, 0, dev.size - 1)]
+    mad = np.partition(windows, half, axis=1)[:, half]
+    out = np.zeros(dev.size, bool)
+    out[cand] = dev[cand] > np.maximum(HAMPEL_K * 1.4826 * mad, floor)
+    return out
 
 
 def find_spikes(x, flags, role, col, despike, notes, found=None):

@@ -323,6 +323,91 @@ def find_columns(
     return match_columns(names, overrides, source=source)[0]
 
 
+# ----------------------------------------------------------------------------- redundant channels
+
+#: stems of the names of redundant channels (normalised), by role: ``P1``, ``p_head``, ``pressure_2``,
+#: ``PT 3``, ``LC1``, ``thrust_a``, ``load cell 2``
+REDUNDANT_STEMS = {
+    "pressure": {"p", "pc", "pt", "pch", "press", "pressure", "chamber pressure", "pressure transducer",
+                 "chamber p", "motor pressure"},
+    "thrust": {"f", "lc", "thrust", "force", "load", "load cell", "loadcell", "thrust force"},
+}
+#: position words that tell redundant channels apart, after or before the stem (``p_aft``, ``head pressure``)
+POSITION_TAGS = {"head", "aft", "fwd", "forward", "front", "rear", "nozzle", "top", "bottom", "left", "right",
+                 "upper", "lower"}
+
+
+def redundant_tag(base: str) -> tuple[str, str] | None:
+    """``(stem, tag)`` of a normalised base name that numbers or places one of several channels, else None.
+
+    ``"p1"`` -> ``("p", "1")``, ``"pressure 2"`` -> ``("pressure", "2")``, ``"p head"`` -> ``("p", "head")``,
+    ``"thrust b"`` -> ``("thrust", "b")``. A one-letter tag needs a stem of two letters or more and a
+    separator (``p_a`` is the ambient pressure, ``p_c`` the chamber's); an exact role name (``p c``) is
+    never a tagged one.
+    """
+    if any(base in names for names in ROLE_NAMES.values()):
+        return None
+    words = base.split()
+    if len(words) >= 2:
+        last, stem = words[-1], " ".join(words[:-1])
+        if last.isdigit() or last in POSITION_TAGS or (len(last) == 1 and last.isalpha() and len(stem) >= 2):
+            return stem, last
+        if words[0] in POSITION_TAGS:
+            return " ".join(words[1:]), words[0]
+    m = re.fullmatch(r"([a-z]+?)(\d+)", words[-1]) if words else None
+    if m:
+        return " ".join(words[:-1] + [m.group(1)]), m.group(2)
+    return None
+
+
+def _option_list(value) -> list[str]:
+    if isinstance(value, str):
+        value = value.split(",")
+    return [str(v).strip() for v in (value or ()) if str(v).strip()]
+
+
+def redundant_columns(names: Sequence[str], role: str, *, given=None, source: str | None = None) -> list[str] | None:
+    """The columns of a redundant set of ``role`` (two or more channels of one quantity), or None.
+
+    ``given`` (``--pressure-columns "P1,P2"``, a comma-separated string or a list) names them; else they
+    are found by name: two or more headers with one stem of ``REDUNDANT_STEMS[role]`` and different
+    tags (:func:`redundant_tag`), whose header units (if any) fit the role, and no other column with an
+    exact name of the role. Anything else (two ``pressure`` columns, ``pressure_Pa`` repeated) is left to
+    :func:`match_columns`, which refuses to guess.
+    """
+    names = [str(n) for n in names]
+    option = f"--{role}-columns"
+    wanted = _option_list(given)
+    if wanted:
+        cols = [_pick_by_name(names, w, option, source) for w in wanted]
+        if len(set(cols)) < 2:
+            raise OptionError(f"names {len(set(cols))} column(s) {cols}; a redundant set needs two or more "
+                              "different columns, comma-separated", source=source, field=option)
+        for c in cols:
+            unit = split_header(c)[1]
+            if unit is not None and not is_unit_of(unit, ROLE_DIMENSION[role]):
+                raise OptionError(f"column {c!r} has the header unit {unit!r}, not a {ROLE_DIMENSION[role]} unit",
+                                  source=source, field=option)
+        return list(dict.fromkeys(cols))
+    groups: dict[str, list[tuple[str, str]]] = {}
+    exact = []
+    for n in names:
+        if _repeated_of(n, names):
+            continue
+        base, unit = split_header(n)
+        if unit is not None and not is_unit_of(unit, ROLE_DIMENSION[role]):
+            continue
+        if _role_of(base) == (role, 0):
+            exact.append(n)
+        st = redundant_tag(base)
+        if st and st[0] in REDUNDANT_STEMS[role]:
+            groups.setdefault(st[0], []).append((st[1], n))
+    sets = [g for g in groups.values() if len(g) >= 2 and len({tag for tag, _ in g}) == len(g)]
+    if len(sets) != 1 or exact:
+        return None
+    return [n for _, n in sets[0]]
+
+
 def _unit_dimension(text: str) -> str | None:
     """The dimension (time, pressure, force) a unit string converts to, or None."""
     for dim in ("time", "pressure", "force"):

@@ -165,6 +165,8 @@ def parse_design(mapping: dict, source: str = "") -> m.Motor:
         exit_radius=n.exit_radius,
         efficiency=n.efficiency,
         ablation=m.Ablation(**n.ablation.model_dump()),
+        loss_model=n.loss_model, divergence_half_angle=n.divergence_half_angle, throat_length=n.throat_length,
+        erosion_coefficient=n.erosion_coefficient, slag_coefficient=n.slag_coefficient,
     )
 
     sites = []

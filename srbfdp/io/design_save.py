@@ -60,6 +60,13 @@ def design_to_dict(motor: m.Motor) -> dict:
             "ablation": {k: _f(v) for k, v in motor.nozzle.ablation.__dict__.items()},
         },
     }
+    noz = motor.nozzle  # openMotor's loss model and throat laws (docs/model.md Eq. 37-38), when set
+    if noz.loss_model != "efficiency":
+        out["nozzle"].update(loss_model=noz.loss_model, divergence_half_angle=_f(noz.divergence_half_angle),
+                             throat_length=_f(noz.throat_length))
+    for key in ("erosion_coefficient", "slag_coefficient"):
+        if getattr(noz, key):
+            out["nozzle"][key] = _f(getattr(noz, key))
     case = {k: _material_dict(getattr(motor.case, k)) for k in ("metal", "insulator")}
     case = {k: v for k, v in case.items() if v is not None}
     if case:

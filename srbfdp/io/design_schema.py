@@ -258,8 +258,22 @@ class NozzleSpec(_Strict):
     exit_radius: Length
     efficiency: Dimensionless = 1.0
     ablation: AblationSpec = AblationSpec()
+    # openMotor's nozzle model (docs/model.md Eq. 37-38); "efficiency" keeps F = eta C_F p A*
+    loss_model: Annotated[Literal["efficiency", "openmotor"], BeforeValidator(_lower)] = "efficiency"
+    divergence_half_angle: float = 0.0  # [deg]
+    throat_length: Length = 0.0
+    erosion_coefficient: float = 0.0  # [m/(s Pa)]
+    slag_coefficient: float = 0.0  # [m Pa/s]
 
     _pos = _positive_fields("throat_radius", "exit_radius")
+    _nn = _non_negative_fields("throat_length", "erosion_coefficient", "slag_coefficient")
+
+    @field_validator("divergence_half_angle")
+    @classmethod
+    def _angle(cls, v):
+        if not 0 <= v < 90:
+            raise ValueError(f"divergence_half_angle must lie in [0, 90) degrees, got {v}")
+        return v
 
     @field_validator("efficiency")
     @classmethod

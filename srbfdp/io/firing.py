@@ -125,6 +125,8 @@ def read_firing(
     despike: bool = False,
     sheet: str | int | None = None,
     rate: float | None = None,
+    pressure_columns=None,
+    thrust_columns=None,
 ) -> Firing:
     """Read a firing (CSV or Parquet) into SI arrays.
 
@@ -153,6 +155,10 @@ def read_firing(
         The sheet of a workbook, by name or 0-based index; default the first.
     rate : float, optional
         Sampling rate of a file with no time column [Hz]: time is ``t_i = i / rate``.
+    pressure_columns, thrust_columns : str or list of str, optional
+        The columns of a redundant set (``"P1,P2"``): two or more channels of one quantity, each read
+        like a single one, cross-checked and fused (:mod:`.redundant`). Without them a set is found
+        by name (``P1``/``P2``, ``p_head``/``p_aft``, ``LC1``/``LC2``: :func:`.columns.redundant_columns`).
 
     Returns
     -------
@@ -175,9 +181,10 @@ def read_firing(
         "time_col": time_col, "pressure_col": pressure_col, "thrust_col": thrust_col,
         "time_unit": time_unit, "pressure_unit": pressure_unit, "thrust_unit": thrust_unit,
     }
+    given = _check_redundant_options(pressure_columns, thrust_columns, pressure_col, thrust_col, thrust_path)
     notes: list[str] = []
     pick_over = {k: v for k, v in overrides.items() if k.endswith("_col") and not (thrust_path and k == "thrust_col")}
-    table, tnotes = read_any_table(path, sheet=sheet, columns=_projection(pick_over))
+    table, tnotes = read_any_table(path, sheet=sheet, columns=_projection(pick_over, given=given))
     notes += tnotes
     if len(table.frame) < MIN_SAMPLES:
         raise FiringFileError(
@@ -191,6 +198,9 @@ def read_firing(
         main_over.pop("thrust_unit")
     if rate is not None:
         main_roles = tuple(r for r in main_roles if r != "time")
+    sets = _redundant_sets(table.names, main_roles, main_over, given, src)
+    for role, cols in sets.items():  # the first member stands for the set in the detection of the others
+        main_over[f"{role}_col"] = cols[0]
     mapping, cnotes = match_columns(table.names, main_over, source=src, roles=main_roles,
                                     frame=table.frame, required=("pressure",) if rate is not None else ("time", "pressure"))
     notes += cnotes
@@ -204,24 +214,23 @@ def read_firing(
     assumed: set[str] = set()  # roles whose unit the header did not name
     units = {"time": _unit_notes("time", tcol, tunit, notes, assumed)}
 
-    pcol, punit = mapping["pressure"]
-    praw, _ = numeric_column(table, pcol)
-    dropouts = {"pressure": int(np.count_nonzero(~np.isfinite(praw[rows])))}
-    p = to_si_values(praw, punit, "pressure")
-    columns["pressure"] = pcol
-    units["pressure"] = _unit_notes("pressure", pcol, punit, notes, assumed)
-    header_gauge = punit is not None and punit.strip().lower() in GAUGE_UNITS
-    if header_gauge or pressure_gauge:
-        p = p + ambient_pressure
-        why = f"unit {punit!r}" if header_gauge else "--pressure-gauge"
-        notes.append(f"pressure: gauge readings ({why}); added ambient {ambient_pressure:g} Pa")
-    p, flags = clean_channel(table, pcol, p, t, rows, "pressure", notes)
-    hampel = hampel_spikes(p)
-    spikes = {"pressure": int(hampel[0].sum())}
-    p, flags = find_spikes(p, flags, "pressure", pcol, despike, notes, found=hampel)
-    _check_magnitude(p, "pressure", pcol, punit, overrides, src)
+    ctx = (table, t, rows, despike, notes, assumed, overrides, src)
+    gauge = (pressure_gauge, ambient_pressure)
+    pchans = [_read_channel("pressure", c, u, ctx, gauge) for c, u in _members("pressure", mapping, sets, overrides)]
+    fchans = []
+    if thrust_path is None and "thrust" in mapping:
+        fchans = [_read_channel("thrust", c, u, ctx, gauge) for c, u in _members("thrust", mapping, sets, overrides)]
+    p, f, flags, redundant = _fuse_sets(t, pchans, fchans, ambient_pressure, notes)
+    spikes, dropouts = {}, {}
+    for role, chans in (("pressure", pchans), ("thrust", fchans)):
+        if not chans:
+            continue
+        used = [c for c in chans if c["used"]]
+        columns[role] = " + ".join(c["col"] for c in used)
+        units[role] = ", ".join(dict.fromkeys(c["unit"] for c in used))
+        spikes[role] = sum(c["spikes"] for c in used)
+        dropouts[role] = sum(c["dropouts"] for c in used)
 
-    f = None
     if thrust_path is not None:
         t, p, (f, fcol, funit), flags = _thrust_from_file(
             thrust_path, overrides, t, p, flags, despike, notes, assumed
@@ -229,20 +238,7 @@ def read_firing(
         columns["thrust"] = fcol
         units["thrust"] = funit
         notes.append(f"thrust: read from {Path(thrust_path).name}")
-    elif "thrust" in mapping:
-        fcol, funit = mapping["thrust"]
-        fraw, _ = numeric_column(table, fcol)
-        dropouts["thrust"] = int(np.count_nonzero(~np.isfinite(fraw[rows])))
-        f = to_si_values(fraw, funit, "thrust")
-        columns["thrust"] = fcol
-        units["thrust"] = _unit_notes("thrust", fcol, funit, notes, assumed)
-        f, fflags = clean_channel(table, fcol, f, t, rows, "thrust", notes)
-        hampel = hampel_spikes(f)
-        spikes["thrust"] = int(hampel[0].sum())
-        f, fflags = find_spikes(f, fflags, "thrust", fcol, despike, notes, found=hampel)
-        _check_magnitude(f, "thrust", fcol, funit, overrides, src)
-        flags = flags | fflags
-    else:
+    elif not fchans:
         notes.append("no thrust column found: pressure only")
 
     if t.size < MIN_SAMPLES:
@@ -257,7 +253,7 @@ def read_firing(
             "pressure, pass --pressure-gauge"
         )
     t, p, f, flags, quality = apply_quality(t, p, f, flags, columns, ambient_pressure, spikes, dropouts,
-                                            notes, src)
+                                            notes, src, redundant=redundant)
     step = np.median(np.diff(t))
     notes.insert(0, f"{t.size} samples from {t[0]:.6g} s to {t[-1]:.6g} s, median step {step * 1e3:.4g} ms")
     return Firing(
@@ -274,6 +270,104 @@ def read_firing(
     )
 
 
+def _check_redundant_options(pressure_columns, thrust_columns, pressure_col, thrust_col, thrust_path) -> dict:
+    """role -> the columns the user named as a redundant set (``--pressure-columns``, ``--thrust-columns``)."""
+    given = {}
+    for role, value, single in (("pressure", pressure_columns, pressure_col), ("thrust", thrust_columns, thrust_col)):
+        if not value:
+            continue
+        if single:
+            raise OptionError(f"give either --{role}-col (one channel) or --{role}-columns (a redundant set), "
+                              "not both", field=f"--{role}-columns")
+        if role == "thrust" and thrust_path is not None:
+            raise OptionError("--thrust-columns names load cells of the firing file; with --thrust-file the "
+                              "thrust comes from that file (give --thrust-col)", field="--thrust-columns")
+        given[role] = value
+    return given
+
+
+def _redundant_sets(names, roles, overrides, given, src) -> dict[str, list[str]]:
+    """role -> columns of its redundant set, named by option or found by name (:func:`.columns.redundant_columns`);
+    none for a role whose single column the user picked (``--pressure-col``)."""
+    from .columns import redundant_columns
+
+    sets = {}
+    for role in ("pressure", "thrust"):
+        if role not in roles or overrides.get(f"{role}_col"):
+            continue
+        cols = redundant_columns(names, role, given=given.get(role), source=src)
+        if cols:
+            sets[role] = cols
+    return sets
+
+
+def _members(role, mapping, sets, overrides) -> list[tuple[str, str | None]]:
+    """(column, unit) of each channel of ``role``: the set's members (each with its header unit, or the
+    ``--<role>-unit`` for all), else the one column detected."""
+    from .columns import split_header
+
+    if role not in sets:
+        return [mapping[role]]
+    out = [mapping[role]]
+    for col in sets[role][1:]:
+        out.append((col, overrides.get(f"{role}_unit") or split_header(col)[1]))
+    return out
+
+
+def _read_channel(role, col, unit, ctx, gauge) -> dict:
+    """One channel read, converted to SI and cleaned like any single channel: unit, gauge (pressure),
+    NaN gaps, spikes, the magnitude bound."""
+    table, t, rows, despike, notes, assumed, overrides, src = ctx
+    raw, _ = numeric_column(table, col)
+    dropouts = int(np.count_nonzero(~np.isfinite(raw[rows])))
+    x = to_si_values(raw, unit, role)
+    unit_read = _unit_notes(role, col, unit, notes, assumed)
+    if role == "pressure":
+        pressure_gauge, ambient = gauge
+        header_gauge = unit is not None and unit.strip().lower() in GAUGE_UNITS
+        if header_gauge or pressure_gauge:
+            x = x + ambient
+            why = f"unit {unit!r}" if header_gauge else "--pressure-gauge"
+            notes.append(f"pressure: gauge readings ({why}); added ambient {ambient:g} Pa")
+    x, flags = clean_channel(table, col, x, t, rows, role, notes)
+    hampel = hampel_spikes(x)
+    x, flags = find_spikes(x, flags, role, col, despike, notes, found=hampel)
+    _check_magnitude(x, role, col, unit, overrides, src)
+    return {"col": col, "unit": unit_read, "x": x, "flags": flags, "spikes": int(hampel[0].sum()),
+            "dropouts": dropouts, "used": True}
+
+
+def _fuse_sets(t, pchans, fchans, ambient, notes):
+    """(pressure, thrust, flags, redundant sets): a role of one channel as read, a redundant one fused
+    (:func:`.redundant.combine`); the members left out get ``used`` False and their flags drop out."""
+    from .redundant import combine
+
+    out, redundant = {}, []
+    for role, chans in (("pressure", pchans), ("thrust", fchans)):
+        if len(chans) < 2:
+            out[role] = chans[0]["x"] if chans else None
+            continue
+        if role == "pressure":
+            partner = None if not fchans else np.median(np.vstack([c["x"] for c in fchans]), axis=0)
+            extra = {}
+        else:
+            partner = out["pressure"]
+            extra = {"pressure": out["pressure"]}
+        x, red, rnotes = combine(role, t, [c["col"] for c in chans], [c["x"] for c in chans], ambient=ambient,
+                                 spikes=[c["spikes"] for c in chans], dropouts=[c["dropouts"] for c in chans],
+                                 partner=partner, **extra)
+        for c, rc in zip(chans, red.channels):
+            c["used"] = rc.used
+        out[role] = x
+        redundant.append(red)
+        notes += rnotes
+    flags = np.zeros(t.size, bool)
+    for c in pchans + fchans:
+        if c["used"]:
+            flags |= c["flags"]
+    return out["pressure"], out["thrust"], flags, tuple(redundant)
+
+
 def _time_from_rate(rate, n: int, notes: list[str]):
     """Time of a file with no time column: ``t_i = i / rate`` [s]."""
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
@@ -282,13 +376,17 @@ def _time_from_rate(rate, n: int, notes: list[str]):
     return np.arange(n, dtype=np.float64) / float(rate), np.arange(n), "(--rate)", "s"
 
 
-def apply_quality(t, p, f, flags, columns, ambient, spikes, dropouts, notes, src):
+def apply_quality(t, p, f, flags, columns, ambient, spikes, dropouts, notes, src, redundant=()):
     """Channel health (:mod:`.quality`) and what the reader does about it: a dead thrust channel
     becomes not measured, a dead pressure channel is an error, a held pressure is resampled onto
     its change points (the samples the logger really took)."""
     from .quality import assess, resample_on_changes
 
     q = assess(t, p, f, columns=columns, ambient=ambient, spikes=spikes, dropouts=dropouts)
+    if redundant:  # the fused channels' health above; each member's and the cross-check here
+        from dataclasses import replace
+
+        q = replace(q, redundant=tuple(redundant), notes=q.notes + tuple(n for r in redundant for n in r.notes))
     pq, fq = q.channel("pressure"), q.channel("thrust")
     if pq.status == "dead":
         raise FiringFileError(
@@ -346,18 +444,23 @@ def _held_ratio() -> float:
     return HELD_RATIO
 
 
-def _projection(overrides, roles=("time", "pressure", "thrust")):
+def _projection(overrides, roles=("time", "pressure", "thrust"), given=None):
     """Column projection for the readers: the columns the detection picks from the header names
-    alone (:func:`.columns.match_columns`), or None (read all) when it cannot pick from the names
-    alone (equal candidates, whose values decide, or an error the full table will name)."""
+    alone (:func:`.columns.match_columns`, with the members of a redundant set), or None (read all)
+    when it cannot pick from the names alone (equal candidates, whose values decide, or an error the
+    full table will name)."""
     from ..errors import SrbfdpError
 
     def pick(names):
         try:
-            mapping, _ = match_columns(names, overrides, roles=roles, required=())
+            over = dict(overrides)
+            sets = _redundant_sets(names, roles, over, given or {}, None)
+            for role, cols in sets.items():
+                over[f"{role}_col"] = cols[0]
+            mapping, _ = match_columns(names, over, roles=roles, required=())
         except SrbfdpError:
             return None
-        return [col for col, _ in mapping.values()]
+        return list(dict.fromkeys([col for col, _ in mapping.values()] + [c for cols in sets.values() for c in cols]))
 
     return pick
 

@@ -9,12 +9,23 @@ Per channel (pressure, thrust) on the samples as read, in SI:
   and the reader resamples the firing onto the change points (:func:`resample_on_changes`).
 - **clipped**: a run of at least ``CLIP_MIN_STEPS`` effective samples at the channel's maximum
   (over the record) or minimum (over the burn): a transducer or ADC at its range limit.
-- **drifting**: a slow gain drift of the pressure that the thrust does not follow. For a healthy
-  pair ``F = C_F A_t (p - p_a) + b`` (docs/model.md, thrust of the nozzle, with the ambient term
-  folded into ``b``) holds with ``C_F A_t`` nearly constant over the burn; a pressure gain that
-  drifts by ``delta`` over the burn makes the fit ``F = a p + b + c p tau`` (``tau`` 0..1 over the
-  burn window) give ``c / a = -delta``. Drift beyond ``max(DRIFT_K * sigma, DRIFT_TOLERANCE)``
-  is reported.
+- **drifting**: a transducer whose reading moved against what it measures. Two kinds of evidence
+  count, never the burn's own shape (a motor's pressure rises and falls by itself: progressive
+  grain, nozzle erosion):
+
+  * *a zero that moved*: the rest level after burnout against the rest level before ignition
+    (idle data on both sides, ``MIN_IDLE_SAMPLES`` each). A pressure zero that moved by more than
+    ``max(DRIFT_K * sigma, ZERO_SHIFT_TOLERANCE * rise)`` is a drift. A load cell's zero is reported
+    and not flagged: on a vertical stand the burnt propellant's weight moves it by design.
+  * *against the other channel*: for a healthy pair ``F = eta C_F A_t p + b`` (docs/model.md,
+    Thrust; the ambient term folded into ``b``), so ``F/p`` follows the throat. A pressure gain that
+    drifts by ``delta`` over the burn makes the fit ``F = a p + b + c p tau`` (``tau`` 0..1 over the
+    burn window) give ``c / a = -delta``; but a throat that erodes (or a slag deposit that narrows it)
+    moves ``F/p`` in the same way, by 5-25 % on real nominal firings. So the ``F/p`` trend counts as a
+    drift only when the idle data confirm it: an absolute transducer's rest level after burnout moves
+    with its gain (by ``delta * rest``), a throat does not touch it. Beyond
+    ``max(DRIFT_K * sigma, DRIFT_TOLERANCE)`` and unconfirmed, the trend is a note, not a finding:
+    the fault mode (with the design's throat law) tells the motor from the transducer.
 - spikes (the reader's Hampel count, :func:`srbfdp.io.cleaning.hampel_spikes`), dropouts (missing
   values the reader bridged), a pre-ignition zero offset (on the idle samples before ignition;
   none measured when the file starts in the burn) and a gauge/absolute mix-up (an absolute
@@ -29,6 +40,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..numerics.fusion import noise_sigmas
 from ..numerics.sampling import robust_peak
 
 #: a channel that changes on fewer than this fraction of the rows in the burn is held [-]: a
@@ -44,8 +56,17 @@ DRIFT_WINDOW_FRACTION = 0.5
 #: a drift must exceed this many standard errors of the fit to count [-]
 DRIFT_K = 4.0
 #: relative gain change over the burn a healthy pair may show [-]: C_F varies by a few per cent
-#: over a burn (its weak dependence on p_c/p_a, throat erosion), so 5 % is a sensor, not the motor
+#: over a burn (its weak dependence on p_c/p_a); beyond 5 % it is a sensor or the throat, and the
+#: idle data decide which (module text)
 DRIFT_TOLERANCE = 0.05
+#: a pressure zero that moved by more than this fraction of the rise between ignition and burnout
+#: is a drift [-]: a transducer's thermal zero shift is specified at ~1 % of its range, and a firing
+#: uses its transducer over half of the range or more
+ZERO_SHIFT_TOLERANCE = 0.02
+#: the idle data after burnout start this many tail-off times (from the 50 % to the 10 % level of
+#: the rise) after the burn's end [-]: the chamber has emptied by then (the blow-down decays
+#: exponentially, so two more of its fall times take it from 10 % to well under 1 %)
+SETTLE_FALLS = 2.0
 #: at least this many effective samples at a range limit make a clip [-]: a real peak of a noisy
 #: channel is hit once or twice; a flat top of five held steps is a limit
 CLIP_MIN_STEPS = 5
@@ -77,6 +98,10 @@ class ChannelQuality:
     gauge_suspect: bool = False
     drift: float | None = None  # relative pressure gain change over the burn [-] (pressure, with thrust)
     drift_sigma: float | None = None
+    zero_shift: float | None = None  # rest level after burnout minus the one before ignition [Pa or N]
+    zero_shift_sigma: float | None = None
+    idle_after_samples: int = 0  # idle samples after burnout the zero shift was measured on
+    drift_confirmed: bool | None = None  # the idle data confirm the F/p trend as a gain drift (pressure)
     notes: tuple[str, ...] = ()
 
     def as_dict(self) -> dict:
@@ -90,16 +115,25 @@ class DataQuality:
     channels: tuple[ChannelQuality, ...] = ()
     burn_s: tuple[float, float] | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    #: roles read from several channels (srbfdp.io.redundant.RedundantSet); ``channels`` then holds the fused one
+    redundant: tuple = ()
 
     def channel(self, role: str) -> ChannelQuality | None:
         return next((c for c in self.channels if c.role == role), None)
 
+    def redundant_set(self, role: str):
+        """The redundant set of ``role`` (``srbfdp.io.redundant.RedundantSet``), or None."""
+        return next((r for r in self.redundant if r.role == role), None)
+
     def as_dict(self) -> dict:
-        return {
+        d = {
             "channels": {c.role: c.as_dict() for c in self.channels},
             "burn_s": list(self.burn_s) if self.burn_s else None,
             "notes": list(self.notes),
         }
+        if self.redundant:  # only then: the block of a one-channel firing stays as it was
+            d["redundant"] = {r.role: r.as_dict() for r in self.redundant}
+        return d
 
 
 def burn_window(t: np.ndarray, p: np.ndarray) -> tuple[int, int, int, float]:
@@ -116,6 +150,31 @@ def burn_window(t: np.ndarray, p: np.ndarray) -> tuple[int, int, int, float]:
     i0, i1 = int(above[0]), int(above[-1]) + 1
     n_idle = int(np.argmax(p > rest + IDLE_FRACTION * (peak - rest)))
     return i0, i1, n_idle, rest
+
+
+def idle_after(t: np.ndarray, p: np.ndarray, i1: int, rest: float) -> int:
+    """First index of the idle data after burnout: ``SETTLE_FALLS`` tail-off times (50 % to 10 % of
+    the rise) after the burn's end ``i1`` (from :func:`burn_window`); ``p.size`` when none."""
+    if i1 < 1 or i1 >= p.size:
+        return int(p.size)
+    peak = robust_peak(p)
+    above = np.flatnonzero(p[:i1] > rest + DRIFT_WINDOW_FRACTION * (peak - rest))
+    t_end = float(t[i1 - 1])
+    fall = t_end - float(t[above[-1]]) if above.size else 0.0
+    return int(np.searchsorted(t, t_end + SETTLE_FALLS * fall, side="right"))
+
+
+def zero_shift(x: np.ndarray, n_idle: int, j_after: int) -> tuple[float | None, float | None, int]:
+    """(shift, sigma, samples after): the median rest level after burnout (from ``j_after``) minus the
+    one before ignition (the first ``n_idle`` samples); None without ``MIN_IDLE_SAMPLES`` on each side.
+    The sigma of a median of n samples of white noise s is ``1.2533 s / sqrt n``, s the high-frequency
+    noise (:func:`srbfdp.numerics.fusion.noise_sigmas`) [unit of x]."""
+    n_after = int(x.size - j_after)
+    if n_idle < MIN_IDLE_SAMPLES or n_after < MIN_IDLE_SAMPLES:
+        return None, None, max(n_after, 0)
+    before, after = x[:n_idle], x[j_after:]
+    s = np.hypot(noise_sigmas(before)[0] / np.sqrt(before.size), noise_sigmas(after)[0] / np.sqrt(after.size))
+    return float(np.median(after) - np.median(before)), float(1.2533 * s), n_after
 
 
 def _held(t, x, i0, i1):
@@ -141,7 +200,7 @@ def _clip(t, x, i0, i1, held_ratio):
     return best
 
 
-def _drift(t, p, f, i0, i1, rest):
+def gain_trend(t, p, f, i0, i1, rest):
     """(delta, sigma): relative pressure gain change over the steady burn from the fit
     ``F = a p + b + c p tau`` (least squares), ``delta = -c / a``."""
     seg = slice(i0, i1)
@@ -168,8 +227,9 @@ def _drift(t, p, f, i0, i1, rest):
 
 
 def assess_channel(role, column, t, x, i0, i1, n_idle, *, expected_rest, ambient=101325.0,
-                   spikes=0, dropouts=0, pressure=None, rest=None) -> ChannelQuality:
-    """One channel's health (see the module text); ``pressure`` given for thrust's partner."""
+                   spikes=0, dropouts=0, pressure=None, rest=None, j_after=None) -> ChannelQuality:
+    """One channel's health (see the module text); ``pressure`` given for thrust's partner;
+    ``j_after`` the first idle sample after burnout (:func:`idle_after`), None for none."""
     notes: list[str] = []
     seg = x[i0:i1]
     row_rate, eff_rate, held_ratio, _ = _held(t, x, i0, i1)
@@ -199,11 +259,23 @@ def assess_channel(role, column, t, x, i0, i1, n_idle, *, expected_rest, ambient
     if held:
         notes.append(f"{role}: values held: {eff_rate:.4g} changes/s against {row_rate:.4g} rows/s")
     status = "dead" if dead else "clipped" if nclip else "held" if held else "ok"
+    shift, shift_sigma, n_after = (None, None, 0) if j_after is None or dead else zero_shift(x, n_idle, j_after)
+    if shift is not None:
+        rise = robust_peak(seg) - float(np.median(idle))
+        moved = abs(shift) > max(DRIFT_K * shift_sigma, ZERO_SHIFT_TOLERANCE * abs(rise))
+        line = (f"{role}: zero moved by {shift:+.4g} {unit} (+/- {shift_sigma:.2g}; {shift / rise:+.2%} of the rise) "
+                f"between the {n_idle} idle samples before ignition and the {n_after} after burnout")
+        if role == "pressure" and moved:
+            status = "drifting" if status in ("ok", "held") else status
+            line += f": beyond {ZERO_SHIFT_TOLERANCE:.0%} of the rise, a transducer drift"
+        elif role == "thrust" and moved:
+            line += ": not flagged (on a vertical stand the burnt propellant's weight moves a load cell's zero)"
+        notes.append(line)
     return ChannelQuality(
         role=role, column=column, status=status, row_rate_hz=row_rate, effective_rate_hz=eff_rate,
         held_ratio=held_ratio, clipped_samples=nclip, clip_level=clip_level, spikes=int(spikes),
         dropouts=int(dropouts), zero_offset=offset, idle_samples=int(n_idle), gauge_suspect=gauge,
-        notes=tuple(notes),
+        zero_shift=shift, zero_shift_sigma=shift_sigma, idle_after_samples=int(n_after), notes=tuple(notes),
     )
 
 
@@ -231,28 +303,51 @@ def assess(t, p, f=None, *, columns=None, ambient=101325.0, spikes=None, dropout
     spikes = spikes or {}
     dropouts = dropouts or {}
     i0, i1, n_idle, rest = burn_window(t, p)
+    j_after = idle_after(t, p, i1, rest)
     pq = assess_channel("pressure", columns.get("pressure", "pressure"), t, p, i0, i1, n_idle,
                         expected_rest=ambient, ambient=ambient, spikes=spikes.get("pressure", 0),
-                        dropouts=dropouts.get("pressure", 0))
+                        dropouts=dropouts.get("pressure", 0), j_after=j_after)
     chans = [pq]
     if f is not None:
         f = np.asarray(f, np.float64)
         fq = assess_channel("thrust", columns.get("thrust", "thrust"), t, f, i0, i1, n_idle,
                             expected_rest=0.0, ambient=ambient, spikes=spikes.get("thrust", 0),
-                            dropouts=dropouts.get("thrust", 0))
+                            dropouts=dropouts.get("thrust", 0), j_after=j_after)
         chans.append(fq)
-        if pq.status in ("ok", "held") and fq.status in ("ok", "held"):
-            delta, sigma = _drift(t, p, f, i0, i1, rest)
-            if delta is not None:
-                drifting = abs(delta) > max(DRIFT_K * sigma, DRIFT_TOLERANCE)
-                note = (f"pressure: gain drift {delta:+.2%} over the burn against the thrust "
-                        f"(+/- {sigma:.2%}; F/p is C_F A_t, nearly constant for a healthy pair; a throat that "
-                        "erodes shows the same way: the fault mode tells them apart)")
-                chans[0] = _replace(pq, drift=delta, drift_sigma=sigma,
-                                    status="drifting" if drifting else pq.status,
-                                    notes=pq.notes + ((note,) if drifting else ()))
+        if pq.status in ("ok", "held", "drifting") and fq.status in ("ok", "held"):
+            chans[0] = gain_drift(t, p, f, i0, i1, n_idle, rest, pq)
     burn = (float(t[i0]), float(t[i1 - 1])) if i1 > i0 else None
     return DataQuality(channels=tuple(chans), burn_s=burn)
+
+
+def gain_drift(t, p, f, i0, i1, n_idle, rest, pq: ChannelQuality) -> ChannelQuality:
+    """``pq`` with the pressure's gain drift against the thrust (module text): the ``F/p`` trend over
+    the burn, a finding only when the rest level after burnout moved with it."""
+    delta, sigma = gain_trend(t, p, f, i0, i1, rest)
+    if delta is None:
+        return pq
+    if not abs(delta) > max(DRIFT_K * sigma, DRIFT_TOLERANCE):
+        return _replace(pq, drift=delta, drift_sigma=sigma)
+    trend = f"pressure: F/p changes by {-delta:+.2%} over the burn (+/- {sigma:.2%}; a gain drift of {delta:+.2%})"
+    confirmed = False
+    if pq.zero_shift is not None:
+        # an absolute transducer rests at ~ambient: a gain change delta moves that rest by delta * rest
+        level = float(np.median(p[:n_idle]))
+        d_idle, s_idle = pq.zero_shift / level, pq.zero_shift_sigma / level
+        confirmed = bool(np.sign(d_idle) == np.sign(delta) and abs(d_idle) > DRIFT_K * s_idle
+                         and abs(d_idle) >= 0.5 * abs(delta))
+        why = (f"the rest level after burnout moved by {d_idle:+.2%} (+/- {s_idle:.2%}) of itself")
+    else:
+        why = "no idle data on both sides of the burn to check it on"
+    if confirmed:
+        note = (f"{trend}, and {why}: a drifting transducer (a throat change leaves the rest level alone)")
+        status = pq.status if pq.status in ("dead", "clipped") else "drifting"
+    else:
+        note = (f"{trend}; {why}: not called a drift, since the throat moves F/p the same way (erosion "
+                "widens it, slag narrows it; F = eta C_F p A*); the fault mode with the design tells them apart")
+        status = pq.status
+    return _replace(pq, drift=delta, drift_sigma=sigma, drift_confirmed=confirmed, status=status,
+                    notes=pq.notes + (note,))
 
 
 def _replace(q: ChannelQuality, **kw) -> ChannelQuality:

@@ -28,6 +28,16 @@ What openMotor stores and how it is read:
   and no free volume fore or aft of the grain stack, so neither do we.
 - ``data.nozzle``: ``throat`` and ``exit`` are DIAMETERS [m]; ``efficiency`` is the thrust
   efficiency (openMotor does not apply it to the pressure, neither does the model here).
+  ``divAngle`` [deg] and ``throatLength`` [m] select openMotor's loss model (docs/model.md
+  Eq. 37: divergence (1 + cos a)/2, throat length, skin 0.99, all multiplied with the
+  efficiency, as openMotor does); ``erosionCoeff`` [m/(s Pa)] and ``slagCoeff`` [m Pa/s] are its
+  throat law (Eq. 38), integrated by the LDPM beside the ablation law. ``convAngle`` is not used
+  (nor by openMotor's simulation). ``srbfdp validate`` lists every field and what was done
+  with it (:func:`ric_field_report`).
+- A finocyl's burning perimeter leaves out the contour within openMotor's casting-tube margin of
+  the casing (Eq. 39), as openMotor's does. ``config.burnoutWebThres`` (openMotor stops a grain
+  with that much web left) is not applied: every grain burns its whole web; only the burnout
+  drop comes later, by burnoutWebThres / r_b.
 - ``data.propellant.tabs``: ``a`` [m/(s Pa^n)], ``n``, ``k`` = gamma, ``t`` = flame temperature
   [K], ``m`` = molar mass [g/mol], ``minPressure``/``maxPressure`` [Pa];
   c* = sqrt(R_g T0)/Gamma with R_g = 8314.462618/m (openMotor's own c*). openMotor allows
@@ -50,7 +60,8 @@ from .. import motor as m
 from ..errors import DesignError, short_repr
 from .limits import MAX_FINS, MAX_GRAINS, MAX_MAP_DIM, MAX_STAR_POINTS, MIN_MAP_DIM, check_count
 from ..physics.grain_analytic import conical_burn_area, conical_curve, end_burner_burn_area, end_burner_curve, rod_tube_burn_area, rod_tube_curve
-from ..physics.grain_base import MAP_DIM_DEFAULT, bates_burn_area, bates_curve, bates_free_volume, combine_curves, finocyl_curve
+from ..physics.grain_base import (MAP_DIM_DEFAULT, bates_burn_area, bates_curve, bates_free_volume, combine_curves, finocyl_curve,
+                                  openmotor_wall_margin)
 from ..physics.grain_ports import c_grain_curve, d_grain_curve, moon_burner_curve, star_curve, x_core_curve
 from .design_yaml import DesignLoader, read_yaml
 from ..physics.gas import cstar_from_thermo
@@ -147,7 +158,9 @@ def _grain_curve(i: int, grain: dict, *, source):
         nf = check_count(props.get("numFins", 0), field=pf + ".numFins", lo=0, hi=MAX_FINS, error=DesignError, source=source)
         fw = num("finWidth", positive=nf > 0)
         fl = num("finLength", positive=nf > 0)
-        web, area, v0 = finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim)
+        # openMotor's casting-tube margin (Eq. 39): its S_b(R) tail, not the contour to the wall
+        web, area, v0 = finocyl_curve(D, dc, L, nf, fw, fl, 1, inh, map_dim=map_dim,
+                                      wall_margin=openmotor_wall_margin(map_dim))
         desc = f"Finocyl D {mm(D)} mm core {mm(dc)} mm L {mm(L)} mm {nf} fins {mm(fw)} x {mm(fl)} mm"
     elif kind == "Star Grain":
         num("numPoints")  # present and a number
@@ -202,6 +215,33 @@ def _grain_curve(i: int, grain: dict, *, source):
     return web, area, v0, desc, exact
 
 
+def _nozzle_losses(noz: dict, src) -> dict:
+    """openMotor's loss and throat fields of ``data.nozzle`` as :class:`srbfdp.motor.Nozzle` fields.
+
+    A nozzle with ``divAngle`` or ``throatLength`` gets openMotor's loss model (Eq. 37; a
+    missing one of the two is 0, openMotor's default); one with neither is an old file from
+    before openMotor had losses, whose thrust is eta C_F. ``erosionCoeff`` and ``slagCoeff``
+    become the throat law of Eq. 38.
+    """
+    out: dict = {}
+
+    def get(key, hi=math.inf):
+        v = _num(noz, key, source=src, field="data.nozzle", positive=False)
+        if not 0.0 <= v < hi:
+            raise DesignError(f"{key} must lie in [0, {hi:g}), got {v:g}", source=src, field=f"data.nozzle.{key}")
+        return v
+
+    if "divAngle" in noz or "throatLength" in noz:
+        out["loss_model"] = "openmotor"
+        out["divergence_half_angle"] = get("divAngle", 90.0) if "divAngle" in noz else 0.0
+        out["throat_length"] = get("throatLength") if "throatLength" in noz else 0.0
+    if "erosionCoeff" in noz:
+        out["erosion_coefficient"] = get("erosionCoeff")
+    if "slagCoeff" in noz:
+        out["slag_coefficient"] = get("slagCoeff")
+    return out
+
+
 def ric_cstar(tab: dict) -> float:
     """openMotor's c* of a propellant tab [m/s]: sqrt(R T / M) / Gamma(k), R = 8314.462618 J/(kmol K)."""
     return float(cstar_from_thermo(float(tab["k"]), float(tab["t"]), float(tab["m"]) * 1e-3))  # openMotor: g/mol
@@ -253,12 +293,12 @@ def parse_ric(data: dict, source: str = "") -> m.Motor:
     noz = body.get("nozzle") or {}
     dt = _num(noz, "throat", source=src, field="data.nozzle")
     de = _num(noz, "exit", source=src, field="data.nozzle")
-    eta = float(noz.get("efficiency", 1.0))
+    eta = _num(noz, "efficiency", source=src, field="data.nozzle") if "efficiency" in noz else 1.0
     if not 0 < eta <= 1:
         raise DesignError(f"efficiency must lie in (0, 1], got {eta:g}", source=src, field="data.nozzle.efficiency")
     if de < dt:
         raise DesignError(f"exit ({de:g} m) is smaller than throat ({dt:g} m)", source=src, field="data.nozzle.exit")
-    nozzle = m.Nozzle(throat_radius=0.5 * dt, exit_radius=0.5 * de, efficiency=eta)
+    nozzle = m.Nozzle(throat_radius=0.5 * dt, exit_radius=0.5 * de, efficiency=eta, **_nozzle_losses(noz, src))
 
     prop = body.get("propellant") or {}
     tabs_raw = prop.get("tabs") or []
@@ -332,3 +372,133 @@ def load_ric(path) -> m.Motor:
 
     text = read_design_text(path)
     return parse_ric(read_yaml(text, source=str(path), loader=RicLoader), source=str(path))
+
+
+# --- what validate says about each field of a .ric -------------------------------------------
+
+_CONFIG_FIELDS = {
+    "ambPressure": "used: ambient pressure p_a",
+    "mapDim": "used: pixels of the regression map of port grains over the grain diameter",
+    "burnoutWebThres": "ignored: openMotor stops a grain with this much web left; every grain burns its whole web "
+                       "here (the burnout drop comes burnoutWebThres/r_b later)",
+    "burnoutThrustThres": "ignored: openMotor's stop criterion (thrust below this % of the peak); "
+                          "simulate runs through the tail-off to its --duration",
+    "timestep": "ignored: openMotor's fixed time step; the LDPM integrates adaptively and samples at --rate",
+    "igniterPressure": "ignored: openMotor's first pressure sample; the LDPM starts at ambient and fills the chamber itself",
+}
+_LIMIT_FIELDS = ("maxPressure", "maxMassFlux", "minPortThroat", "flowSeparationWarnPercent", "sepPressureRatio")
+
+#: Properties each grain type reads (besides diameter, length, inhibitedEnds, mapDim).
+_GRAIN_PROPS = {
+    "BATES": ("coreDiameter",),
+    "Finocyl": ("coreDiameter", "numFins", "finWidth", "finLength"),
+    "Star Grain": ("numPoints", "pointLength", "pointWidth"),
+    "X Core": ("slotWidth", "slotLength"),
+    "C Grain": ("slotWidth", "slotOffset"),
+    "D Grain": ("slotOffset",),
+    "Moon Burner": ("coreDiameter", "coreOffset"),
+    "Rod and Tube": ("coreDiameter", "rodDiameter", "supportDiameter"),
+    "Conical": ("forwardCoreDiameter", "aftCoreDiameter"),
+    "End Burner": (),
+}
+
+_TAB_FIELDS = {
+    "a": "used: burn-rate coefficient a [m/(s Pa^n)]",
+    "n": "used: burn-rate exponent n",
+    "k": "used: gamma",
+    "t": "used: flame temperature T0 [K], in c*",
+    "m": "used: molar mass [g/mol], in c*",
+    "minPressure": "used: lower pressure bound of the tab [Pa]",
+    "maxPressure": "used: upper pressure bound of the tab [Pa]",
+}
+
+_UNKNOWN = "not read: unknown to srbfdp's .ric reader"
+
+
+def _nozzle_field(key: str, noz: dict) -> str:
+    from ..physics.nozzle_losses import divergence_factor, throat_length_factor
+
+    lossy = "divAngle" in noz or "throatLength" in noz
+    try:
+        if key == "divAngle":
+            return f"used: divergence loss (1 + cos a)/2 = {float(divergence_factor(float(noz[key]))):.4f} (model Eq. 37a)"
+        if key == "throatLength":
+            lam = float(throat_length_factor(float(noz[key]), float(noz["throat"])))
+            return f"used: throat-length loss {lam:.4f} at the initial throat, follows the throat (model Eq. 37b)"
+    except (TypeError, ValueError, KeyError, ZeroDivisionError):
+        return "refused: not a valid number"
+    return {
+        "throat": "used: throat diameter (r_t0 = throat/2)",
+        "exit": "used: exit diameter",
+        "efficiency": ("used: eta, multiplied with openMotor's divergence, throat-length and skin (0.99) factors (model Eq. 37)"
+                       if lossy else "used: thrust efficiency eta (F = eta C_F p A*)"),
+        "convAngle": "ignored: openMotor does not use the convergent half-angle in its simulation either",
+        "erosionCoeff": "used: throat erosion, dr_t/dt += erosionCoeff p (model Eq. 38)",
+        "slagCoeff": "used: slag deposition, dr_t/dt -= slagCoeff / p (model Eq. 38)",
+    }.get(key, _UNKNOWN)
+
+
+def ric_field_report(data: dict) -> list[tuple[str, str, str]]:
+    """Every field of an openMotor ``.ric`` mapping with what the reader does with it.
+
+    Returns ``(field, value, what)`` rows in file order: ``used: ...``, ``ignored: why`` or, for a
+    key this reader does not know, ``not read: ...``. Used by ``srbfdp validate`` so that no
+    design value is dropped without a word.
+    """
+    rows: list[tuple[str, str, str]] = []
+
+    def add(path, value, what):
+        rows.append((path, short_repr(value), what))
+
+    body = data.get("data", data) if isinstance(data, dict) else {}
+    for key, value in (data.items() if isinstance(data, dict) else ()):
+        if key == "data":
+            continue
+        add(key, value, {"type": "ignored: openMotor's file-type tag",
+                         "version": "ignored: the openMotor version that wrote the file"}.get(key, _UNKNOWN))
+    for section, value in body.items():
+        if section == "config" and isinstance(value, dict):
+            for k, v in value.items():
+                what = _CONFIG_FIELDS.get(k) or ("ignored: a warning limit of openMotor's, not part of the motor"
+                                                 if k in _LIMIT_FIELDS else _UNKNOWN)
+                add(f"data.config.{k}", v, what)
+        elif section == "nozzle" and isinstance(value, dict):
+            for k, v in value.items():
+                add(f"data.nozzle.{k}", v, _nozzle_field(k, value))
+        elif section == "propellant" and isinstance(value, dict):
+            for k, v in value.items():
+                if k == "tabs" and isinstance(v, list):
+                    for i, tab in enumerate(v):
+                        for tk, tv in (tab.items() if isinstance(tab, dict) else ()):
+                            what = _TAB_FIELDS.get(tk, _UNKNOWN)
+                            if i > 0 and tk in ("k", "t", "m"):
+                                what = "used: checked equal to tab 0 (one c* and gamma per propellant)"
+                            add(f"data.propellant.tabs[{i}].{tk}", tv, what)
+                else:
+                    add(f"data.propellant.{k}", v, {"name": "used: propellant name",
+                                                    "density": "used: propellant density [kg/m3]"}.get(k, _UNKNOWN))
+        elif section == "grains" and isinstance(value, list):
+            for i, g in enumerate(value):
+                g = g if isinstance(g, dict) else {}
+                kind = g.get("type")
+                for k, v in g.items():
+                    if k == "properties" and isinstance(v, dict):
+                        wanted = ("diameter", "length", "mapDim") + _GRAIN_PROPS.get(kind, ()) + (
+                            ("inhibitedEnds",) if kind != "End Burner" else ())
+                        for pk, pv in v.items():
+                            what = "used: grain geometry" if pk in wanted else (
+                                f"ignored: not a property of a {kind} grain" if kind in _GRAIN_PROPS else _UNKNOWN)
+                            add(f"data.grains[{i}].properties.{pk}", pv, what)
+                    else:
+                        add(f"data.grains[{i}].{k}", v, "used: grain type" if k == "type" else _UNKNOWN)
+        else:
+            add(f"data.{section}", value, _UNKNOWN)
+    return rows
+
+
+def ric_field_report_file(path) -> list[tuple[str, str, str]]:
+    """:func:`ric_field_report` of a ``.ric`` file."""
+    from .design_yaml import read_design_text
+
+    path = Path(path)
+    return ric_field_report(read_yaml(read_design_text(path), source=str(path), loader=RicLoader))

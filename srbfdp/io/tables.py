@@ -258,29 +258,63 @@ def _parquet_projected(path: Path, src: str, columns) -> RawTable | None:
     (pandas then reads the whole file and says what is wrong)."""
     if columns is None:
         return None
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     try:
-        import pyarrow.parquet as pq
-
-        schema = pq.read_schema(path)
-        meta = schema.pandas_metadata or {}
-        index = {c for c in meta.get("index_columns", []) if isinstance(c, str)}
-        raw = [n for n in schema.names if n not in index]
-        import pyarrow as pa
-
-        if any(pa.types.is_string(f.type) or pa.types.is_large_string(f.type) for f in schema):
-            return None  # text columns (a units row under the header?): the whole table is read
+        # one file by ParquetFile, not pq.read_table: that goes through pyarrow.dataset (an import
+        # and a scanner set-up of about a second on a first call) and returns the columns in
+        # batches, which to_pandas then copies into one array; this reads each column whole
+        pf = pq.ParquetFile(path)
     except Exception:  # not readable: pd.read_parquet says why
         return None
-    names = [str(n).strip() for n in raw]
-    if len(set(raw)) != len(raw) or len(set(names)) != len(names):
-        return None
-    picked = _pick(names, columns) or names  # all of them: still by pyarrow directly, no pandas pass
-    try:
-        table = pq.read_table(path, columns=[raw[names.index(n)] for n in picked], use_pandas_metadata=False)
-        frame = table.to_pandas(split_blocks=True, self_destruct=True)
-    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
-        raise _unreadable_parquet(exc, src) from None
+    with pf:
+        try:
+            schema = pf.schema_arrow
+            meta = schema.pandas_metadata or {}
+            index = {c for c in meta.get("index_columns", []) if isinstance(c, str)}
+            raw = [n for n in schema.names if n not in index]
+            if any(pa.types.is_string(f.type) or pa.types.is_large_string(f.type) for f in schema):
+                return None  # text columns (a units row under the header?): the whole table is read
+        except Exception:  # not readable: pd.read_parquet says why
+            return None
+        names = [str(n).strip() for n in raw]
+        if len(set(raw)) != len(raw) or len(set(names)) != len(names):
+            return None
+        picked = _pick(names, columns) or names  # all of them: still by pyarrow directly, no pandas pass
+        read = [raw[names.index(n)] for n in picked]
+        try:
+            if all(pa.types.is_floating(schema.field(c).type) for c in read):
+                frame = _float_columns(pf, read)
+            else:  # integers, times, booleans: as pandas converts them
+                frame = pf.read(columns=read, use_pandas_metadata=False).to_pandas(split_blocks=True, self_destruct=True)
+        except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
+            raise _unreadable_parquet(exc, src) from None
     return _parquet_table(frame, src, names)
+
+
+def _float_columns(pf, read: list[str]):
+    """Float columns of a Parquet file as a frame over numpy arrays filled one row group at a time:
+    the columns' own size in memory plus one row group (reading the whole table first holds it
+    twice, the decoded row groups and their concatenation). Nulls read as NaN, like ``to_pandas``."""
+    import pandas as pd
+    import pyarrow as pa
+
+    n = pf.metadata.num_rows
+    schema = pf.schema_arrow
+    out = {c: np.empty(n, dtype=schema.field(c).type.to_pandas_dtype()) for c in read}
+    at = 0
+    for i in range(pf.metadata.num_row_groups):
+        group = pf.read_row_group(i, columns=read, use_pandas_metadata=False)
+        k = group.num_rows
+        for c in read:
+            out[c][at:at + k] = group.column(c).to_numpy()
+        at += k
+        del group
+    if at != n:
+        raise ValueError(f"the row groups hold {at} rows, the footer says {n}")
+    pa.default_memory_pool().release_unused()  # the row groups' buffers back to the system
+    return pd.DataFrame(out, copy=False)
 
 
 def _read_parquet(path: Path, src: str, columns=None) -> RawTable:

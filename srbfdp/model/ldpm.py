@@ -139,6 +139,9 @@ class _Rhs:
         abl = motor.nozzle.ablation
         self.vn, self.pn_ref, self.beta = abl.v_ref, abl.p_ref, abl.beta
         self.rt0 = motor.nozzle.throat_radius
+        # openMotor's throat laws (Eq. 38): erosion c_e p and slag deposition c_s / p [m/s]
+        self.c_ero = motor.nozzle.erosion_coefficient
+        self.c_slag = motor.nozzle.slag_coefficient
         self.fault = fault
         self.p_ref_burn = pr.burn_rate.tabs[0].p_ref
         # phase flags, switched between solver segments
@@ -237,6 +240,11 @@ class _Rhs:
         drho = ((self.rho_p - rho) * gen - mdot) / V  # Eq. 9, mass
         dp = (g * (self.rho_p * self.rgt0 - p) * gen - g * (p / rho) * mdot) / V  # Eq. 9, energy (docs/model.md form)
         drt = self.vn * (p / self.pn_ref) ** (1.0 - self.beta) * (rt / self.rt0) ** (-self.beta) if self.vn else 0.0
+        if self.burning and (self.c_ero or self.c_slag):
+            # Eq. 38 while the grain burns (openMotor's simulation ends at burnout); deposition
+            # stops at 5 % of the initial radius rather than closing the throat
+            d = self.c_ero * p - self.c_slag / p
+            drt += d if (d > 0.0 or rt > 0.05 * self.rt0) else 0.0
         drh = 0.0
         dth = 0.0
         if self.hole_open:
@@ -531,14 +539,34 @@ def _assemble(motor, rhs, t, y, events, fault, solver) -> SimulationResult:
         throat_radius=r_t, throat_area=s_t, hole_radius=r_h, hole_area=s_h,
         thrust_nozzle=f_noz, thrust_hole=f_hole, thrust=f_cell, mass_expelled=y[:, IMO],
         burnout_s=burnout, melt_s=events.get("melt", (fault.onset + fault.delay) if fault and fault.delay is not None else None),
-        fault=fault, solver=solver, n_rhs=rhs.n_calls,
+        fault=fault, solver=solver, n_rhs=rhs.n_calls, notes=_nozzle_notes(motor),
     )
+
+
+def _nozzle_notes(motor: Motor) -> tuple[str, ...]:
+    """What the nozzle model applied beyond eta C_F (openMotor's losses, Eq. 37; throat laws, Eq. 38)."""
+    noz = motor.nozzle
+    notes = []
+    if noz.loss_model == "openmotor":
+        from ..physics.nozzle_losses import SKIN_FACTOR, divergence_factor, throat_length_factor
+
+        notes.append(
+            f"openMotor nozzle losses (Eq. 37): divergence {float(divergence_factor(noz.divergence_half_angle)):.4f}, "
+            f"throat length {float(throat_length_factor(noz.throat_length, 2.0 * noz.throat_radius)):.4f} at the "
+            f"initial throat, skin {SKIN_FACTOR}, efficiency {noz.efficiency:g}")
+    if noz.erosion_coefficient or noz.slag_coefficient:
+        notes.append(f"throat law dr_t/dt = c_e p - c_s/p while burning (Eq. 38): c_e = {noz.erosion_coefficient:g} m/(s Pa), "
+                     f"c_s = {noz.slag_coefficient:g} m Pa/s")
+    return tuple(notes)
 
 
 def thrust_components(motor: Motor, pressure, throat_area, hole_area, site: FaultSite | None):
     """Nozzle thrust, hole thrust and the load-cell thrust [N] (docs/model.md 'thrust'; Algorithm B step 7).
 
-    F_N = eta C_F(eps = A_e/s_t) p s_t with the ablating throat; F_h = C_F(eps = 1) p s_h, a sonic
+    F_N = eta C_F(eps = A_e/s_t) p s_t with the ablating throat (a nozzle with ``loss_model``
+    "openmotor", e.g. from a ``.ric``: F_N = C_F,adj p s_t with openMotor's divergence,
+    throat-length and skin factors, docs/model.md Eq. 37, :mod:`srbfdp.physics.nozzle_losses`;
+    the throat-length factor follows the current throat diameter); F_h = C_F(eps = 1) p s_h, a sonic
     hole whose exit is the metal hole itself; the load cell reads F_N + sign * F_h with the sign of
     the site's jet direction (forward: -1, aft: +1, radial: 0). Thrust is clipped at 0 where the
     over-expanded formula goes negative at the end of the tail-off.
@@ -556,7 +584,16 @@ def thrust_components(motor: Motor, pressure, throat_area, hole_area, site: Faul
     s_h = np.asarray(hole_area, dtype=float)
     eps = np.maximum(motor.nozzle.exit_area / s_t, 1.0)
     cf = gas.thrust_coefficient(pr.gamma, eps, p, motor.ambient_pressure)
-    f_noz = np.maximum(motor.nozzle.efficiency * cf * p * s_t, 0.0)
+    noz = motor.nozzle
+    if noz.loss_model == "openmotor":
+        from ..physics.nozzle_losses import adjusted_thrust_coefficient
+
+        # a non-positive area (e.g. a reconstructed one) gives no thrust below; keep the factor finite
+        d_t = 2.0 * np.sqrt(np.maximum(s_t, 1e-12 * noz.throat_area) / np.pi)
+        cf_eff = adjusted_thrust_coefficient(cf, noz.efficiency, noz.divergence_half_angle, noz.throat_length, d_t)
+    else:
+        cf_eff = noz.efficiency * cf
+    f_noz = np.maximum(cf_eff * p * s_t, 0.0)
     cf_h = gas.thrust_coefficient(pr.gamma, np.ones_like(p), p, motor.ambient_pressure)
     f_hole = np.where(s_h > 0, np.maximum(cf_h * p * s_h, 0.0), 0.0)
     sign = site.axial_sign if site is not None else 0.0

@@ -3,7 +3,8 @@
 The helpers every part of the core uses on a measured trace, written once:
 
 * :func:`uniform_step`: the sampling step and whether the sampling is uniform;
-* :func:`savgol_smooth`: Savitzky-Golay smoothing or derivative with a window in seconds;
+* :func:`savgol_smooth`: Savitzky-Golay smoothing or derivative with a window in seconds (on
+  :func:`savgol_filter`, scipy.signal's filter computed the same way without importing it);
 * :func:`robust_sigma`: 1.4826 MAD;
 * :func:`block_means`: means over consecutive blocks of a given duration inside a mask (the
   onset detector, the fault mode, the baseline);
@@ -22,11 +23,13 @@ No I/O, no physics.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["UNIFORM_RTOL", "uniform_step", "trapezoid", "window_integral", "savgol_smooth", "robust_sigma", "block_means", "decimate",
+__all__ = ["UNIFORM_RTOL", "uniform_step", "trapezoid", "window_integral", "savgol_smooth", "savgol_filter", "robust_sigma", "block_means", "decimate",
            "block_length", "block_average_variance_factor"]
 
 #: Default relative tolerance of :func:`uniform_step`: every step within 1 % of the step. [-]
@@ -74,8 +77,14 @@ def uniform_step(t, rtol: float = UNIFORM_RTOL, *, require: bool = False) -> tup
     t = np.asarray(t, dtype=float)
     if not require:
         dt = np.diff(t)
-        h = float(np.median(dt))
-        return h, bool(np.all(np.abs(dt - h) <= rtol * h))
+        if dt.size == 0:
+            h = float(np.median(dt))
+            return h, bool(np.all(np.abs(dt - h) <= rtol * h))
+        # every |dt - h| <= rtol h is the largest and the smallest step within it (a rounded
+        # subtraction is monotonic): two reductions instead of two arrays of the record's length
+        lo, hi = float(dt.min()), float(dt.max())
+        h = float(np.median(dt, overwrite_input=True))
+        return h, bool(abs(hi - h) <= rtol * h and abs(lo - h) <= rtol * h)
     if t.ndim != 1 or t.size < 3:
         raise InputError("need a 1-D time array with at least 3 samples", field="t")
     dt = np.diff(t)
@@ -131,9 +140,7 @@ def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
         yc = yu[: m * q].reshape(m, q).mean(axis=1)
         tc = tu[: m * q].reshape(m, q).mean(axis=1)
         nc = max(int(round(window_s / (h * q))) | 1, order + 3 if (order + 3) % 2 else order + 4)
-        from scipy.signal import savgol_filter  # scipy.signal is slow to import: only when smoothing
-
-        oc = savgol_filter(yc, min(nc, m if m % 2 else m - 1), order, deriv=deriv, delta=h * q, mode="interp")
+        oc = savgol_filter(yc, min(nc, m if m % 2 else m - 1), order, deriv=deriv, delta=h * q)
         out = np.interp(tu, tc, oc)
         return out if uniform else np.interp(t, tu, out)
     n = max(n | 1, order + 3 if (order + 3) % 2 else order + 4)
@@ -142,10 +149,99 @@ def savgol_smooth(t, y, window_s: float, order: int = 2, deriv: int = 0):
     if n <= order:
         out = np.gradient(yu, tu) if deriv else yu
     else:
-        from scipy.signal import savgol_filter
-
-        out = savgol_filter(yu, n, order, deriv=deriv, delta=h, mode="interp")
+        out = savgol_filter(yu, n, order, deriv=deriv, delta=h)
     return out if uniform else np.interp(t, tu, out)
+
+
+def _lstsq(a, b, rcond: float) -> np.ndarray:
+    from scipy.linalg import lstsq  # the LAPACK driver scipy.signal uses (gelsd): the same bits
+
+    return lstsq(a, b, cond=rcond)[0]
+
+
+def savgol_coeffs(window: int, order: int, deriv: int = 0, delta: float = 1.0) -> np.ndarray:
+    """Convolution coefficients of a Savitzky-Golay filter (``scipy.signal.savgol_coeffs``, ``use="conv"``).
+
+    The least-squares fit of a polynomial of degree ``order`` to ``window`` samples centred on
+    each sample, evaluated (or differentiated ``deriv`` times) at the centre; ``delta`` is the
+    sample step [s], the coefficients of a derivative are in 1/s^deriv.
+    """
+    if order >= window:
+        raise ValueError("polyorder must be less than window_length.")
+    if deriv > order:
+        return np.zeros(window)
+    half, rem = divmod(window, 2)
+    pos = half if rem else half - 0.5
+    x = np.arange(-pos, window - pos, dtype=np.float64)[::-1]
+    A = x ** np.arange(order + 1, dtype=np.float64).reshape(-1, 1)
+    y = np.zeros(order + 1)
+    y[deriv] = float(math.factorial(deriv)) / (delta ** deriv)
+    return _lstsq(A, y, np.finfo(np.float64).eps * max(A.shape))
+
+
+def _fit_edge(x, y, start: int, stop: int, i0: int, i1: int, order: int, deriv: int, delta: float) -> None:
+    """``y[i0:i1]`` from the polynomial fitted to ``x[start:stop]`` (scipy.signal's ``_fit_edge``)."""
+    w = stop - start
+    # np.polyfit's scaled Vandermonde system, as scipy.signal solves it
+    xs = np.arange(0, w, dtype=np.float64)
+    lhs = xs[:, None] ** np.arange(order, -1, -1, dtype=np.float64)[None, :]
+    scale = np.sqrt(np.sum(lhs * lhs, axis=0))
+    lhs /= scale
+    c = (_lstsq(lhs, x[start:stop].reshape(w, 1), w * np.finfo(np.float64).eps).T / scale).T
+    if deriv > 0:
+        n = c.shape[0]
+        if n <= deriv:
+            c = np.zeros_like(c[:1])
+        else:
+            c = c[:-deriv].copy()
+            for k in range(deriv):
+                c *= np.arange(n - k - 1, deriv - k - 1, -1, dtype=c.dtype).reshape(n - deriv, 1)
+    at = np.arange(i0 - start, i1 - start, dtype=c.dtype).reshape(-1, 1)
+    v = np.zeros_like(at)
+    for j in range(c.shape[0]):  # Horner over the few coefficients
+        v = v * at + c[j]
+    y[i0:i1] = (v / (delta ** deriv)).reshape(-1)
+
+
+def savgol_filter(x, window: int, order: int, deriv: int = 0, delta: float = 1.0) -> np.ndarray:
+    """Savitzky-Golay filter of a 1-D series, ``mode="interp"``: ``scipy.signal.savgol_filter``
+    computed the same way (the same coefficients, ``scipy.ndimage.convolve1d`` inside and a
+    polynomial fit of the first and last ``window`` samples at the ends), without importing
+    ``scipy.signal``, which takes about a second.
+
+    Parameters
+    ----------
+    x : array_like
+        Evenly spaced samples, 1-D. [any]
+    window : int
+        Odd window length, at most ``x.size``. [samples]
+    order : int
+        Polynomial order, below ``window``. [-]
+    deriv : int
+        Derivative order. [-]
+    delta : float
+        Sample step. [s]
+
+    Returns
+    -------
+    ndarray
+        [x] / s^deriv.
+    """
+    from scipy.ndimage import convolve1d
+
+    x = np.asarray(x)
+    if x.dtype != np.float64 and x.dtype != np.float32:
+        x = x.astype(np.float64)
+    if x.ndim != 1:
+        raise ValueError("savgol_filter here takes a 1-D series")
+    if window > x.shape[0]:
+        raise ValueError("If mode is 'interp', window_length must be less than or equal to the size of x.")
+    y = convolve1d(x, savgol_coeffs(window, order, deriv, delta), mode="constant")
+    half = window // 2
+    n = x.shape[0]
+    _fit_edge(x, y, 0, window, 0, half, order, deriv, delta)
+    _fit_edge(x, y, n - window, n, n - half, n, order, deriv, delta)
+    return y
 
 
 def robust_sigma(x) -> float:
@@ -307,13 +403,31 @@ def block_average_variance_factor(factor: int) -> float:
 
 
 def robust_peak(x: np.ndarray) -> float:
-    """Largest value of ``x`` that holds for 3 of 5 neighbouring samples (a lone glitch is no peak)."""
-    from scipy import ndimage
+    """Largest value of ``x`` that holds for 3 of 5 neighbouring samples (a lone glitch is no peak):
+    the maximum of the 5-sample running median (``mode="nearest"`` at the ends).
 
+    Computed without the running median of every sample: three consecutive samples lie in one
+    5-sample window, so the largest minimum of three neighbours is a lower bound ``lo`` of the
+    peak, and only the windows around the (few) samples at or above ``lo`` can reach it; their
+    exact medians give the same value as the full filter. A record with NaN, or with many samples
+    at the bound (a flat top), takes the full filter.
+    """
     x = np.asarray(x, dtype=np.float64)
-    if x.size < 5:
-        return float(np.nanmax(x)) if x.size else float("nan")
-    return float(np.nanmax(ndimage.median_filter(x, size=5, mode="nearest")))
+    n = x.size
+    if n < 5:
+        return float(np.nanmax(x)) if n else float("nan")
+    m = np.minimum(x[:-2], x[1:-1])
+    np.minimum(m, x[2:], out=m)
+    lo = m.max()  # NaN anywhere in x propagates here
+    idx = np.flatnonzero(x >= lo) if np.isfinite(lo) else None
+    if idx is None or idx.size > n // 8:
+        from scipy import ndimage
+
+        return float(np.nanmax(ndimage.median_filter(x, size=5, mode="nearest")))
+    near = np.arange(-2, 3)
+    centres = np.unique(np.clip((idx[:, None] + near).ravel(), 0, n - 1))
+    windows = x[np.clip(centres[:, None] + near, 0, n - 1)]
+    return float(np.max(np.partition(windows, 2, axis=1)[:, 2]))
 
 
 def trapezoid(y, t) -> float:

@@ -243,7 +243,8 @@ def _contour_length_inside(gen, level: float, inside_radius: float) -> float:
     return total
 
 
-def port_curve(port, outer_diameter, length, segments=1, inhibited_ends="neither", n_points=200, port_area=None):
+def port_curve(port, outer_diameter, length, segments=1, inhibited_ends="neither", n_points=200, port_area=None,
+               wall_margin=0.0):
     """Design table of a grain with an arbitrary 2D port from its port map.
 
     .. math::
@@ -274,6 +275,10 @@ def port_curve(port, outer_diameter, length, segments=1, inhibited_ends="neither
     port_area : float or None, optional
         A_p(0) of one segment when known exactly (plane geometry); None counts the map's
         pixels in the port. [m2]
+    wall_margin : float, optional
+        openMotor's casting-tube convention (docs/model.md Eq. 39): contour within this distance
+        of the casing does not count in the burning perimeter P of the core surface (the port
+        area still grows with the whole contour). 0 counts all of it. [-] (grain radius = 1)
 
     Returns
     -------
@@ -307,13 +312,24 @@ def port_curve(port, outer_diameter, length, segments=1, inhibited_ends="neither
     levels = np.linspace(0.0, r_end, int(n_points))
     gen = contourpy.contour_generator(X, Y, dist, name="serial")
     perim = np.array([_contour_length_inside(gen, lv, 1.0) for lv in levels])  # loop over web levels
+    if wall_margin > 0.0:
+        burning = np.array([_contour_length_inside(gen, lv, 1.0 - wall_margin) for lv in levels])
+        # the grain is burned out once the whole contour lies in the margin (what is left is a
+        # sliver along the casing, whose faces would burn at ambient pressure): the table ends there
+        last = int(np.flatnonzero(burning > 0.0)[-1]) + 1 if np.any(burning > 0.0) else len(levels)
+        if last < len(levels):
+            levels, perim, burning = levels[:last], perim[:last], burning[:last]
+            r_end = float(levels[-1])
+    else:
+        burning = perim
     # Ends of the table by linear extrapolation of the perimeter: at the casing wall the contour
     # leaves the map's circle (the limit from below is wanted), and the zero level of a
     # rasterised mask follows the pixel staircase (about 3 % too long).
-    if r_end == web_radial and len(levels) > 3:
-        perim[-1] = max(0.0, 2.0 * perim[-2] - perim[-3])
-    if port.dtype == bool and len(levels) > 3:
-        perim[0] = max(0.0, 2.0 * perim[1] - perim[2])
+    for pr in (perim, burning) if burning is not perim else (perim,):
+        if r_end == web_radial and len(levels) > 3:
+            pr[-1] = max(0.0, 2.0 * pr[-2] - pr[-3])
+        if port.dtype == bool and len(levels) > 3:
+            pr[0] = max(0.0, 2.0 * pr[1] - pr[2])
     if port_area is None:
         a_port0 = float(np.count_nonzero((dist < 0.0) & inside)) * h * h
     else:
@@ -322,7 +338,7 @@ def port_curve(port, outer_diameter, length, segments=1, inhibited_ends="neither
     a_case = np.pi
     a_port = np.minimum(a_port, a_case)
     R = levels * scale
-    area = segments * (perim * scale * (length - k * R) + k * (a_case - a_port) * scale**2)
+    area = segments * (burning * scale * (length - k * R) + k * (a_case - a_port) * scale**2)
     v0 = segments * a_port0 * scale**2 * length
     return R, np.maximum(area, 0.0), float(v0)
 
@@ -338,6 +354,7 @@ def finocyl_curve(
     inhibited_ends="neither",
     n_points=200,
     map_dim=MAP_DIM_DEFAULT,
+    wall_margin=0.0,
 ):
     """Design table of a finocyl grain (openMotor definition, :func:`finocyl_port_mask`).
 
@@ -363,6 +380,8 @@ def finocyl_curve(
         Points of the table. [-]
     map_dim : int
         Pixels of the regression map over the grain diameter. [-]
+    wall_margin : float
+        See :func:`port_curve` (:func:`openmotor_wall_margin` for a ``.ric``). [-]
 
     Returns
     -------
@@ -372,7 +391,17 @@ def finocyl_curve(
     X, Y, _ = map_grid(int(map_dim))
     r = 0.5 * outer_diameter
     dist = finocyl_distance(X, Y, 0.5 * core_diameter / r, fin_count, fin_width / r, fin_length / r)
-    return port_curve(dist, outer_diameter, length, segments, inhibited_ends, n_points)
+    return port_curve(dist, outer_diameter, length, segments, inhibited_ends, n_points, wall_margin=wall_margin)
+
+
+def openmotor_wall_margin(map_dim: int) -> float:
+    """openMotor's casting-tube margin in grain radii (docs/model.md Eq. 39) [-].
+
+    openMotor drops the contour points closer than 3 pixels to the edge of its ``map_dim``
+    map, whose pixel centres span the diameter: a circle of (map_dim/2 - 3) pixels against the
+    casing's (map_dim - 1)/2, i.e. a margin of 5/(map_dim - 1) grain radii.
+    """
+    return 5.0 / (int(map_dim) - 1.0)
 
 
 def combine_curves(curves, n_points=400, functions=None):

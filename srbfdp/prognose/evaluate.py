@@ -33,24 +33,30 @@ def evaluate(pred, full: AnalysisResult, firing: Firing) -> dict[str, Any]:
     ``pred`` is a :class:`srbfdp.prognose.predict.Prediction` (its ``to_s``, ``forecast`` and
     ``alternatives``); :mod:`.predict` calls this module, not the other way round.
     """
-    if firing.time[-1] < pred.to_s - 1e-9:
+    # a forecast that stopped at its predicted burnout is scored there (the hole is frozen after it)
+    t_q = float(pred.forecast.time[-1]) if pred.forecast.stopped_at_burnout else pred.to_s
+    if firing.time[-1] < t_q - 1e-9:
         return {"available": False, "reason": f"the data end at {firing.time[-1]:.3f} s, before the horizon"}
     b = full.breach
-    if not b.detected or (b.onset_s is not None and b.onset_s > pred.to_s):
+    if not b.detected or (b.onset_s is not None and b.onset_s > t_q):
         # no breach by the horizon: the truth is no hole, not the reconstruction's noise there
         truth, source = 0.0, ("no breach in the whole trace (analyze): no hole" if not b.detected
                               else f"the breach of the whole trace begins at {b.onset_s:.3f} s, after the horizon: no hole")
     else:
-        truth, why = reconstructed_truth(full, pred.to_s)
+        rec = full.reconstruction
+        act_end = float(np.asarray(rec.time)[np.asarray(rec.active, bool)][-1]) if np.any(rec.active) else t_q
+        # past the end of the reconstruction's active window (the tail-off) the hole is its last value
+        truth, why = reconstructed_truth(full, min(t_q, act_end - TRUTH_HALF_WINDOW_S))
         if truth is None:
             return {"available": False, "reason": why}
         source = f"Algorithm C reconstruction of the whole trace (analyze), median over +-{TRUTH_HALF_WINDOW_S:g} s"
     q = pred.forecast.at_to()
-    sel = np.abs(firing.time - pred.to_s) <= TRUTH_HALF_WINDOW_S
+    sel = np.abs(firing.time - t_q) <= TRUTH_HALF_WINDOW_S
     p_meas = float(np.median(firing.pressure[sel])) if sel.any() else None
     qp = np.quantile(pred.forecast.pressure_at_to, (0.05, 0.5, 0.95))
     ev = {
         "available": True,
+        "scored_at_s": t_q,
         "truth": source,
         "hole_area_truth_m2": truth,
         "relative_error": scoring.relative_error(q["p50"], truth) if truth > 0 else None,

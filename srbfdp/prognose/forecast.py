@@ -25,7 +25,11 @@ p^0.8 erosion speed by as much). Per step (explicit Euler, step dt):
 - nozzle throat ``r_t += v_n (p/p_ref)^(1-beta) (r_t/r_t0)^(-beta) dt`` (Eq. 9), the model's
   s_t = k pi r_t^2 with the calibration k (as in :func:`srbfdp.inference.pressure_sde.pressure_terms`);
 - hole radius by the growth law (:class:`.growth.PhysicalGrowth`), capped at the site's limit;
-  or, for the polynomial, s_h(t) from Eq. 22-23 clipped to [0, the largest site area].
+  or, for the polynomial, s_h(t) from Eq. 22-23 clipped to [0, the largest site area]; with
+  the model-error term of :mod:`.model_error` when given; never below its value a step before
+  (a hole in the case does not close);
+- the calibration's uncertainty (relative one-sigma of k) moves the split of s_et between the
+  nominal throat and the hole, per sample, not s_et itself.
 
 After a sample's burnout its pressure is the ambient pressure, its thrust 0 and its hole
 frozen; the grid stops when every sample has burned out. Thrust: nozzle and hole jets of
@@ -40,11 +44,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..motor import FaultSite, Motor
-from ..physics import hole as hole_geom
 from .growth import PhysicalGrowth
 from ..physics.gas import Gamma_of, rgt0_of
 
-__all__ = ["StartState", "Forecast", "forecast", "quantiles", "QUANTILES"]
+__all__ = ["StartState", "Forecast", "Group", "forecast", "forecast_mixture", "quantiles", "QUANTILES"]
 
 #: The quantiles reported (p05, p50, p95).
 QUANTILES = (0.05, 0.5, 0.95)
@@ -70,7 +73,8 @@ class Forecast:
     """Quantiles over time and the samples at the horizon.
 
     ``hole_area``, ``pressure``, ``thrust`` are (3, T) arrays of the p05/p50/p95 quantiles;
-    ``*_at_to`` hold the N samples at the last time.
+    ``*_at_to`` hold the N samples at the last time; ``group`` (N,) the index of the growth
+    model (``groups``) each sample came from (a model average carries several).
     """
 
     time: np.ndarray  # (T,) [s]
@@ -83,10 +87,36 @@ class Forecast:
     n_samples: int
     model: str
     stopped_at_burnout: bool = False
+    group: np.ndarray | None = None  # (N,) int
+    groups: tuple[str, ...] = ()
+    weights: tuple[float, ...] = ()  # the mixture weight of each group
+    extra: dict | None = None  # label -> p05/p50/p95 at the last time of groups outside the mixture
 
-    def at_to(self) -> dict[str, float]:
-        q = np.quantile(self.hole_area_at_to, QUANTILES)
+    def at_to(self, group: str | None = None) -> dict[str, float]:
+        x = self.hole_area_at_to
+        if group is not None:
+            x = x[self.group == self.groups.index(group)]
+        q = np.quantile(x, QUANTILES)
         return {"p05": float(q[0]), "p50": float(q[1]), "p95": float(q[2])}
+
+
+@dataclass(frozen=True)
+class Group:
+    """One growth model's samples in a forward pass.
+
+    ``discrepancy`` (N,) [1/s] is each sample's log-rate model error: the hole area after the
+    cut-off is s_h,model(t) exp(d (t - t_cut)) (:mod:`.predict`, the model-error term), capped
+    at the site's (or the polynomial's) largest area; zeros for none.
+    """
+
+    kind: str  # physical | polynomial | nominal
+    model: object | None
+    params: np.ndarray  # (N, P)
+    label: str = ""
+    site: FaultSite | None = None
+    discrepancy: np.ndarray | None = None
+    weight: float = 1.0
+    in_mixture: bool = True  # False: carried along for its own quantiles only (``Forecast.extra``)
 
 
 def quantiles(x, axis=0) -> np.ndarray:
@@ -130,8 +160,9 @@ def _lag(motor: Motor, sb, s_et, p, R, f_a):
 
 def forecast(motor: Motor, start: StartState, to: float, kind: str, model, params: np.ndarray,
              *, data_t=None, data_p=None, site: FaultSite | None = None, rng=None, dt: float = 0.01,
-             max_area: float | None = None) -> Forecast:
-    """Carry N posterior samples forward from ``start.time`` to ``to`` (module docstring).
+             max_area: float | None = None, discrepancy=None) -> Forecast:
+    """Carry N posterior samples of one growth model forward from ``start.time`` to ``to``
+    (module docstring); :func:`forecast_mixture` with one :class:`Group`.
 
     Parameters
     ----------
@@ -156,9 +187,63 @@ def forecast(motor: Motor, start: StartState, to: float, kind: str, model, param
         Largest time step. [s]
     max_area : float, optional
         Cap of the polynomial's area (default: the largest site area of the design). [m2]
+    discrepancy : ndarray (N,), optional
+        Log-rate model error of each sample [1/s] (:class:`Group`).
     """
+    label = kind if model is None else (model.label if isinstance(model, PhysicalGrowth) else "polynomial")
+    g = Group(kind=kind, model=model, params=np.asarray(params, dtype=float), label=label, site=site,
+              discrepancy=discrepancy)
+    return forecast_mixture(motor, start, to, [g], data_t=data_t, data_p=data_p, rng=rng, dt=dt, max_area=max_area)
+
+
+class _GroupState:
+    """Hole state of one group's samples (columns ``sl`` of the N samples) in the forward pass."""
+
+    def __init__(self, g: Group, sl: slice, start: StartState, data_t, data_p, cap_poly: float):
+        self.g, self.sl, self.t0 = g, sl, start.time
+        n = g.params.shape[0]
+        self.d = np.zeros(n) if g.discrepancy is None else np.asarray(g.discrepancy, dtype=float)
+        self.site = g.site if g.site is not None else (g.model.site if isinstance(g.model, PhysicalGrowth) else None)
+        if g.kind == "physical":
+            m = g.model
+            self.t_b, _, r0, self.v, self.M = m.unpack(g.params)
+            self.t_e = self.t_b + np.exp(g.params[:, 1])
+            Rh = m.radius(np.asarray(data_t), np.asarray(data_p), g.params)[:, -1]
+            self.Rh = np.where(start.time >= self.t_b, np.maximum(Rh, r0), 0.0)
+            self.cap = float(m.area(m.r_max))
+        else:
+            self.Rh = np.zeros(n)
+            self.cap = cap_poly
+
+    def area(self, t: float) -> np.ndarray:
+        g = self.g
+        if g.kind == "physical":
+            sh = np.where(t >= self.t_b, g.model.area(self.Rh), 0.0)
+        elif g.kind == "polynomial":
+            sh = np.clip(g.model.hole_area(np.array([t]), g.params)[:, 0], 0.0, self.cap)
+        else:
+            return np.zeros(self.Rh.size)
+        if g.discrepancy is not None:  # the model-error term, no error at the cut-off itself
+            sh = np.minimum(sh * np.exp(self.d * (t - self.t0)), self.cap)
+        return sh
+
+    def grow(self, t: float, p: np.ndarray, burning: np.ndarray, h: float) -> None:
+        if self.g.kind != "physical":
+            return
+        m = self.g.model
+        grow = burning & (t >= self.t_e)
+        self.Rh = np.minimum(np.where(grow, self.Rh + m.speed(p, self.Rh, self.v, self.M) * h, self.Rh), m.r_max)
+
+
+def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data_t=None, data_p=None, rng=None,
+                     dt: float = 0.01, max_area: float | None = None) -> Forecast:
+    """Carry the samples of one or more growth models (:class:`Group`) forward together from
+    ``start.time`` to ``to`` (module docstring): one loop over time, numpy over all samples.
+    The quantiles over time are those of the mixture, each group holding its samples' share."""
     rng = np.random.default_rng() if rng is None else rng
-    N = int(params.shape[0])
+    groups = list(groups)
+    sizes = [int(g.params.shape[0]) for g in groups]
+    N = int(sum(sizes))
     t_end = float(to)
     span = max(t_end - start.time, 0.0)
     n_steps = max(1, int(math.ceil(span / dt))) if span > 0 else 1
@@ -171,33 +256,21 @@ def forecast(motor: Motor, start: StartState, to: float, kind: str, model, param
     k_noise = 1.0 + start.flow_scale_sigma * rng.standard_normal(N)
     base = start.baseline
 
-    def k_of(R):  # the nominal s_et/s_t: the learned baseline along the web, else the scalar calibration
+    def k_nom(R):  # the nominal s_et/s_t: the learned baseline along the web, else the scalar calibration
         if base is None:
-            return start.flow_scale * k_noise
-        return np.interp(R, base.web, base.correction) * k_noise
+            return np.full(N, start.flow_scale)
+        return np.interp(R, base.web, base.correction)
 
+    cap_poly = max_area if max_area is not None else (max((s.max_area for s in motor.fault_sites), default=np.inf))
+    states, i0 = [], 0
+    for g, n in zip(groups, sizes):
+        states.append(_GroupState(g, slice(i0, i0 + n), start, data_t, data_p, cap_poly))
+        i0 += n
+    mix = np.concatenate([np.full(n, g.in_mixture) for g, n in zip(groups, sizes)])
+    caps = np.concatenate([np.full(n, st.cap) for st, n in zip(states, sizes)])
     R = np.full(N, start.web)
     rt = np.full(N, start.throat_radius)
     burn_t = np.full(N, np.inf)
-    site = site if site is not None else (model.site if isinstance(model, PhysicalGrowth) else None)
-    if kind == "physical":
-        t_b, t_d, r0, v, M = model.unpack(params)
-        t_e = t_b + t_d
-        th_now = np.asarray(params, dtype=float)
-        Rh = model.radius(np.asarray(data_t), np.asarray(data_p), th_now)[:, -1]
-        Rh = np.where(start.time >= t_b, np.maximum(Rh, r0), 0.0)
-    else:
-        Rh = np.zeros(N)
-    if kind == "polynomial":
-        cap = max_area if max_area is not None else (max((s.max_area for s in motor.fault_sites), default=np.inf))
-
-    def hole_now(t, Rh):
-        if kind == "physical":
-            return np.where(t >= t_b, hole_geom.hole_area(model.site, Rh), 0.0)
-        if kind == "polynomial":
-            return np.clip(model.hole_area(np.array([t]), params)[:, 0], 0.0, cap)
-        return np.zeros(N)
-
     T = tgrid.size
     SH = np.empty((T, N))
     P = np.empty((T, N))
@@ -206,22 +279,35 @@ def forecast(motor: Motor, start: StartState, to: float, kind: str, model, param
     p_qs = p
     p_qs_prev = p
     last = T
+    sh = np.empty(N)
+    sh_prev = np.zeros(N)
     for j, t in enumerate(tgrid):
         burning = R < web_max
         sb = np.where(burning, motor.grain.burn_area(np.minimum(R, web_max)), 0.0)
-        sh = hole_now(t, Rh)
-        if j > 0:
-            sh = np.where(burning, sh, SH[j - 1])
-        s_et = k_of(R) * np.pi * rt * rt + sh
-        p_qs = _qs_pressure(motor, sb, s_et, p_qs if j > 0 else p, start.burn_rate_scale)
+        for st in states:
+            sh[st.sl] = st.area(t)
+        # the calibration's uncertainty splits the measured s_et differently between the nominal
+        # throat and the hole: a sample whose nominal throat is larger by dk k s_t has a hole
+        # smaller by as much (the data fix their sum), so s_et, and the pressure, do not move
+        kn = k_nom(R)
+        if j > 0:  # a case hole never closes (nor does a burned-out sample's change)
+            sh = np.where(burning, np.maximum(sh, sh_prev), sh_prev)
+        sh_prev = sh.copy()
+        s_et = kn * np.pi * rt * rt + sh
+        shift = (k_noise - 1.0) * kn * np.pi * rt * rt
+        sh_shown = np.where(sh > 0, np.clip(sh - shift, 0.0, caps), 0.0)
+        # Newton from the previous step's pressure: 3 iterations hold it to ~1e-9 (it moves < 1 %/step)
+        p_qs = _qs_pressure(motor, sb, s_et, p_qs if j > 0 else p, start.burn_rate_scale, n_iter=3 if j > 1 else 8)
         p = p_qs
         if j > 0 and h > 0:
             p = p_qs - _lag(motor, sb, s_et, p_qs, R, start.burn_rate_scale) * (p_qs - p_qs_prev) / h
+            # a burned-out sample (or one burning out in this step) is at the ambient pressure
+            p = np.where(burning, np.maximum(p, motor.ambient_pressure), motor.ambient_pressure)
         p_qs_prev = p_qs
-        SH[j], P[j], ST[j] = sh, p, np.pi * rt * rt
+        SH[j], P[j], ST[j] = sh_shown, p, np.pi * rt * rt
         if j == T - 1:
             break
-        if not burning.any():
+        if not burning[mix].any():  # every sample of the mixture burned out (the extras stop with it)
             last = j + 1
             break
         rb = np.where(burning, start.burn_rate_scale * pr.burn_rate.rate(p), 0.0)
@@ -231,17 +317,26 @@ def forecast(motor: Motor, start: StartState, to: float, kind: str, model, param
         R = R_new
         if abl.v_ref:
             rt = rt + np.where(burning, abl.v_ref * (p / abl.p_ref) ** (1.0 - abl.beta) * (rt / rt0) ** (-abl.beta), 0.0) * h
-        if kind == "physical":
-            grow = burning & (t >= t_e)
-            Rh = np.minimum(np.where(grow, Rh + model.speed(p, Rh, v, M) * h, Rh), model.r_max)
+        for st in states:
+            st.grow(t, p[st.sl], burning[st.sl], h)
     tgrid, SH, P, ST = tgrid[:last], SH[:last], P[:last], ST[:last]
     from ..model.ldpm import thrust_components
 
-    _, _, F = thrust_components(motor, P, ST, SH, site)
+    f_noz, f_hole, _ = thrust_components(motor, P, ST, SH, None)
+    sign = np.concatenate([np.full(n, st.site.axial_sign if st.site is not None else 0.0) for st, n in zip(states, sizes)])
+    F = f_noz + sign[None, :] * f_hole
     F = np.where(P > motor.ambient_pressure * 1.0001, F * start.thrust_scale, 0.0)
+    group = np.concatenate([np.full(n, k) for k, n in enumerate(sizes)])
+    extra = {g.label: dict(zip(("p05", "p50", "p95"), map(float, quantiles(SH[-1, group == k]))))
+             for k, g in enumerate(groups) if not g.in_mixture and sizes[k]}
+    # the mixture's samples are allocated in proportion to the weights (:mod:`.predict`), so its
+    # quantiles are the plain ones over them
+    mixed = [g for g in groups if g.in_mixture]
     return Forecast(
-        time=tgrid, hole_area=quantiles(SH, axis=1), pressure=quantiles(P, axis=1), thrust=quantiles(F, axis=1),
-        hole_area_at_to=SH[-1].copy(), pressure_at_to=P[-1].copy(), burnout_s=burn_t, n_samples=N,
-        model=kind if model is None else (model.label if isinstance(model, PhysicalGrowth) else "polynomial"),
-        stopped_at_burnout=last < T,
+        time=tgrid, hole_area=quantiles(SH[:, mix], axis=1), pressure=quantiles(P[:, mix], axis=1),
+        thrust=quantiles(F[:, mix], axis=1), hole_area_at_to=SH[-1, mix].copy(), pressure_at_to=P[-1, mix].copy(),
+        burnout_s=burn_t[mix], n_samples=int(mix.sum()),
+        model=mixed[0].label if len(mixed) == 1 else "model average",
+        stopped_at_burnout=last < T, group=group[mix], groups=tuple(g.label for g in groups),
+        weights=tuple(float(g.weight) for g in groups), extra=extra,
     )

@@ -188,15 +188,46 @@ class PhysicalGrowth:
         r = np.linspace(0.0, self.r_max, 4001)
         if self.k == 0.0:
             return r, r.copy()
-        inv = 1.0 / self.size_factor(np.maximum(r, 1e-9))
+        inv = 1.0 / self._size_factor_exact(np.maximum(r, 1e-9))
         phi = np.concatenate(([0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(r))))
         return r, phi
 
-    def size_factor(self, radius) -> np.ndarray:
+    @cached_property
+    def _area_table(self):
+        """(R grid, s_h/R^2) of a disk_edge site on [0, r_max] (smooth, ~pi/2 at R -> 0), so that
+        :meth:`area` costs one interpolation instead of Eq. 18's trigonometry."""
+        r = np.linspace(0.0, self.r_max, 2001)
+        rr = np.maximum(r, 1e-12)
+        return r, hole_geom.hole_area(self.site, rr) / (rr * rr)
+
+    def area(self, radius) -> np.ndarray:
+        """s_h = A_site(R_h) [m2]: Eq. 18 for disk_edge (tabulated as s_h/R^2, relative error
+        ~1e-7), pi R_h^2 capped at the site's radius for circular."""
+        r = np.clip(np.asarray(radius, dtype=float), 0.0, self.r_max)
+        if self.site.geometry == "disk_edge":
+            grid, ratio = self._area_table
+            return np.interp(r, grid, ratio) * r * r
+        return hole_geom.hole_area(self.site, r)
+
+    @cached_property
+    def _g_table(self):
+        """(R grid, g(R)) on [0, r_max] for the forward pass (g is smooth away from R = 0)."""
+        r = np.linspace(0.0, self.r_max, 4001)
+        return r, self._size_factor_exact(np.maximum(r, 1e-9))
+
+    def size_factor(self, radius, exact: bool = False) -> np.ndarray:
         """g(R) = ((D_h(R)/D_h(r_ref))^(-k) + beta)/(1 + beta): how the speed falls as the hole
-        grows (1 for the erosion law). [-]"""
+        grows (1 for the erosion law), tabulated on 4001 radii unless ``exact``. [-]"""
         if self.k == 0.0:
             return np.ones(np.shape(radius))
+        if exact:
+            return self._size_factor_exact(radius)
+        r, g = self._g_table
+        rr = np.asarray(radius, dtype=float)
+        # below the first grid radius g ~ R^-k: use the exact form there
+        return np.where(rr < r[1], self._size_factor_exact(np.maximum(rr, 1e-9)), np.interp(rr, r, g))
+
+    def _size_factor_exact(self, radius) -> np.ndarray:
         r = np.clip(np.asarray(radius, dtype=float), 1e-9, self.r_max)
         if self.site.geometry == "circular":
             ratio = r / self.r_ref
@@ -206,10 +237,15 @@ class PhysicalGrowth:
         return (ratio ** (-self.k) + self.beta) / (1.0 + self.beta)
 
     def phi(self, radius) -> np.ndarray:
+        if self.k == 0.0:  # Phi(R) = R
+            r = np.asarray(radius, dtype=float)
+            return np.where(r > self.r_max, np.inf, r)
         r, ph = self._phi_table
         return np.interp(radius, r, ph, right=np.inf)
 
     def phi_inverse(self, value) -> np.ndarray:
+        if self.k == 0.0:
+            return np.clip(value, 0.0, self.r_max)
         r, ph = self._phi_table
         return np.interp(value, ph, r, right=self.r_max)
 
@@ -245,9 +281,15 @@ class PhysicalGrowth:
         t_b, t_d, r0, v, M = self.unpack(theta)
         t_b, t_d, r0, v, M = (np.atleast_1d(x)[:, None] for x in (t_b, t_d, r0, v, M))
         t_e = t_b + t_d
-        w = (p[None, :] / self.p_ref) ** M                       # (N, K)
-        C = np.concatenate((np.zeros((w.shape[0], 1)), np.cumsum(0.5 * (w[:, 1:] + w[:, :-1]) * np.diff(t), axis=1)),
-                           axis=1)
+        if self.fixed_M is not None:  # the same (p/p_ref)^M for every row: one cumulative integral
+            w1 = (p / self.p_ref) ** self.fixed_M
+            C1 = np.concatenate(([0.0], np.cumsum(0.5 * (w1[1:] + w1[:-1]) * np.diff(t))))
+            C = np.broadcast_to(C1, (t_b.shape[0], t.size))
+        else:
+            lp = np.log(np.maximum(p, 1e-300) / self.p_ref)
+            w = np.exp(M * lp[None, :])                              # (N, K), (p/p_ref)^M
+            C = np.concatenate((np.zeros((w.shape[0], 1)), np.cumsum(0.5 * (w[:, 1:] + w[:, :-1]) * np.diff(t), axis=1)),
+                               axis=1)
         # C at t_e, by linear interpolation in each row
         i = np.clip(np.searchsorted(t, t_e[:, 0]) - 1, 0, t.size - 2)
         rows = np.arange(C.shape[0])
@@ -260,7 +302,7 @@ class PhysicalGrowth:
 
     def hole_area(self, t, p, theta) -> np.ndarray:
         """s_h(t) = A_site(R_h(t)) [m2] (Eq. 18 for disk_edge), same shapes as :meth:`radius`."""
-        return hole_geom.hole_area(self.site, self.radius(t, p, theta))
+        return self.area(self.radius(t, p, theta))
 
     def speed(self, p, radius, v, M) -> np.ndarray:
         """dR_h/dt [m/s] once the hole erodes; 0 at the site's limit (forward pass)."""

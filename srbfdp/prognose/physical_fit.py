@@ -111,9 +111,7 @@ def hole_area_on_data(model: PhysicalGrowth, data: FitData, theta) -> np.ndarray
     td = np.exp(th[:, 1])
     th_open[:, 1] = np.log(np.maximum(t_b + td - th_open[:, 0], 1e-9))
     R = model.radius(data.tm, data.pm, th_open)
-    from ..physics import hole as hole_geom
-
-    return hole_geom.hole_area(model.site, R) * _open_fraction(model, data, th)
+    return model.area(R) * _open_fraction(model, data, th)
 
 
 def log_posterior(model: PhysicalGrowth, data: FitData, prior: PhysicalPrior, theta) -> np.ndarray:

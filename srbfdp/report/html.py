@@ -25,6 +25,7 @@ from .quality_view import data_quality_view
 
 __all__ = [
     "render_html", "verdict_text", "key_numbers", "verdict_facts", "detector_rows", "calibration_view", "fmt_sig",
+    "breach_threshold_m2", "hole_area_view",
 ]
 
 _TEMPLATES = Path(__file__).with_name("templates")
@@ -40,7 +41,10 @@ CAPTIONS = {
     "pressure.png": "Measured chamber pressure against the nominal (no-hole) model of the design; "
                     "the shaded span is the analysis window (ignition to the tail-off knee).",
     "hole_area.png": "Case-breach hole area s_h = s_et - s_t reconstructed by Algorithm C, with its "
-                     "uncertainty band inside the analysis window; after the window the last value is held.",
+                     "uncertainty band inside the analysis window; after the window the last value is held. "
+                     "A hole area is never negative: the line, the band and the held value are drawn clipped "
+                     "at 0. The dashed red line is the detector's breach threshold (2 % of the nozzle throat "
+                     "unless set otherwise): a nominal firing stays under it or is not significant.",
     "thrust.png": "Measured thrust against the load-cell model: nozzle thrust F_N plus the hole jet F_h "
                   "projected on the motor axis for the diagnosed site.",
     "residuals.png": "Top: pressure residual against the nominal model. Bottom: excess of the effective "
@@ -144,6 +148,71 @@ def verdict_text(summary: Mapping[str, Any]) -> str | None:
     return text
 
 
+def breach_threshold_m2(detector: Mapping[str, Any] | None, inputs: Mapping[str, Any] | None,
+                        throat_area_m2: float | None = None) -> float | None:
+    """The detector's breach threshold on the hole area, delta * s_t0 [m^2], or None.
+
+    docs/model.md, 'CUSUM plus change-point onset': a breach is declared only when the smoothed
+    hole area s_h exceeds delta * s_t0, delta (``min_breach_fraction_of_throat``, dimensionless)
+    a fraction of the nominal throat area s_t0 [m^2] (``inputs.throat_area_m2``, else
+    ``throat_area_m2`` given here).
+    """
+    delta = _num((detector or {}).get("min_breach_fraction_of_throat")) if isinstance(detector, Mapping) else None
+    st0 = _num((inputs or {}).get("throat_area_m2")) if isinstance(inputs, Mapping) else None
+    st0 = st0 if st0 is not None else _num(throat_area_m2)
+    if delta is None or st0 is None or delta <= 0 or st0 <= 0:
+        return None
+    return delta * st0
+
+
+def _area_short(area: float) -> str:
+    return f"{fmt_sig(area * 1e6)}\u00a0mm²"
+
+
+def hole_area_view(summary: Mapping[str, Any], table: pd.DataFrame | None) -> dict[str, Any]:
+    """What the page says of the hole area beside the plot: the breach threshold [m^2], the
+    raw signed minimum of the band inside the window and the held last value [m^2], and a note
+    (None when nothing was negative) saying they are shown clipped at 0 and what a negative
+    raw reading means: the flow is below the calibrated nominal, i.e. no hole.
+    """
+    b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
+    det = b.get("detector") if isinstance(b.get("detector"), Mapping) else {}
+    view: dict[str, Any] = {"threshold_m2": None, "raw_min_m2": None, "held_m2": None, "note": None}
+    st0 = None
+    if table is not None and "nozzle_throat_area_m2" in table.columns:
+        st = table["nozzle_throat_area_m2"].to_numpy(dtype=np.float64)
+        st = st[np.isfinite(st) & (st > 0)]
+        st0 = float(st[0]) if st.size else None
+    view["threshold_m2"] = breach_threshold_m2(det, summary.get("inputs"), st0)
+    if table is None or "hole_area_m2" not in table.columns or "time_s" not in table.columns:
+        return view
+    t = table["time_s"].to_numpy(dtype=np.float64)
+    sh = table["hole_area_m2"].to_numpy(dtype=np.float64)
+    lo = table["hole_area_lo_m2"].to_numpy(dtype=np.float64) if "hole_area_lo_m2" in table.columns else sh
+    t0, t1 = _num(summary.get("ignition_s")), _num(summary.get("burnout_s"))
+    inside = np.ones(t.shape, dtype=bool) if t0 is None or t1 is None else (t >= t0) & (t <= t1)
+    band = np.concatenate([lo[inside], sh[inside]])
+    band = band[np.isfinite(band)]
+    finite = np.isfinite(sh)
+    held = float(sh[finite][-1]) if finite.any() else None
+    raw_min = float(band.min()) if band.size else None
+    view["raw_min_m2"], view["held_m2"] = raw_min, held
+    negative = [v for v in (raw_min, held) if v is not None and v < 0]
+    if negative:
+        parts = []
+        if raw_min is not None and raw_min < 0:
+            parts.append(f"its band reaches {_area_short(raw_min)} inside the analysis window")
+        if held is not None and held < 0:
+            parts.append(f"the value held after the window is {_area_short(held)}")
+        view["note"] = (
+            "A hole area is never negative: the plots and this page show the hole area, its band and the "
+            "held value clipped at 0. The raw reconstruction s_h = s_et − s_t, kept signed in hole_area.csv, "
+            f"reads below zero ({'; '.join(parts)}). A negative raw reading means the flow through the "
+            "nozzle is below the calibrated nominal, i.e. no hole."
+        )
+    return view
+
+
 def _verdict_kind(summary: Mapping[str, Any]) -> tuple[str, str]:
     """(css class, headline) of the verdict box."""
     b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
@@ -164,11 +233,17 @@ def _diameter_text(area: float) -> str:
     return f"{fmt_sig(d * 1e3, 3)}\u00a0mm ({fmt_sig(d / INCH, 3)}\u00a0in)"
 
 
-def verdict_facts(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
-    """(label, text) lines under the verdict: onset, hole area, site, fault mode, detector margin."""
+def verdict_facts(summary: Mapping[str, Any], hole: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:
+    """(label, text) lines under the verdict: onset, hole area, site, fault mode, detector margin.
+
+    ``hole`` is :func:`hole_area_view`'s dict; with it a nominal verdict places the largest hole
+    estimate (clipped at 0) against the breach threshold.
+    """
     b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
     det = b.get("detector") if isinstance(b.get("detector"), Mapping) else {}
     facts: list[tuple[str, str]] = []
+    if not b.get("detected") and b:
+        facts.append(("Onset", "none (no breach)"))
     if b.get("detected"):
         onset = _num(b.get("onset_s"))
         alarm = _num(det.get("alarm_s"))
@@ -208,16 +283,29 @@ def verdict_facts(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
     if not b.get("detected") and det:
         stat, thr = _num(det.get("statistic_max")), _num(det.get("threshold_sigma"))
         if stat is not None and thr is not None:
+            alarm = _num(det.get("alarm_s"))
+            outcome = "no alarm" if alarm is None else f"alarm at {alarm:.3f} s, not confirmed as a breach"
             facts.append(("Detector", f"peak statistic {_fmt(stat)} against the alarm threshold "
-                                      f"{_fmt(thr)} (no alarm)"))
+                                      f"{_fmt(thr)} ({outcome})"))
         over = _num(det.get("overpressure_alarm_s"))
         if over is not None:
             facts.append(("Overpressure", f"the mirror detector (s_et below s_t) alarmed at {over:.3f} s"))
+        threshold = _num((hole or {}).get("threshold_m2"))
+        area = _num(b.get("max_hole_area_m2"))
+        if threshold is not None and area is not None:
+            shown = max(area, 0.0)
+            rel = "below" if shown < threshold else "above, but not significant against"
+            facts.append(("Hole area", f"largest estimate {_area_short(shown)}, {rel} the breach threshold "
+                                       f"{_area_short(threshold)}"))
     return facts
 
 
-def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
-    """Rows (quantity, SI, US customary) for the numbers present in ``summary``."""
+def key_numbers(summary: Mapping[str, Any], hole: Mapping[str, Any] | None = None) -> list[tuple[str, str, str]]:
+    """Rows (quantity, SI, US customary) for the numbers present in ``summary``.
+
+    Hole areas are shown clipped at 0 (a hole is never negative); ``hole`` (:func:`hole_area_view`)
+    adds the breach threshold and the value held after the window.
+    """
     rows: list[tuple[str, str, str]] = []
     b = summary.get("breach") if isinstance(summary.get("breach"), Mapping) else {}
     det = b.get("detector") if isinstance(b.get("detector"), Mapping) else {}
@@ -245,7 +333,7 @@ def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
             add("Detector alarm", det.get("alarm_s"), lambda v: f"{v:.3f} s")
         label = "Max hole area" if detected else "Largest hole-area estimate (not significant)"
         add(label, b.get("max_hole_area_m2"),
-            lambda v: f"{fmt_sig(v * 1e6)} mm²", lambda v: f"{fmt_sig(v / IN2, 3)} in²")
+            lambda v: f"{fmt_sig(max(v, 0.0) * 1e6)} mm²", lambda v: f"{fmt_sig(max(v, 0.0) / IN2, 3)} in²")
         area = _num(b.get("max_hole_area_m2"))
         if detected and area is not None and area > 0:
             d = math.sqrt(4.0 * area / math.pi)
@@ -253,6 +341,14 @@ def key_numbers(summary: Mapping[str, Any]) -> list[tuple[str, str, str]]:
         if detected:
             add("Max hole area / nozzle throat", b.get("max_hole_fraction_of_throat"), lambda v: _pct(v, 3))
         add("Time of max hole area", b.get("time_of_max_s"), lambda v: f"{v:.3f} s")
+        hole = hole or {}
+        add("Breach threshold (δ s_t0)", hole.get("threshold_m2"),
+            lambda v: f"{fmt_sig(v * 1e6)} mm²", lambda v: f"{fmt_sig(v / IN2, 3)} in²")
+        held = _num(hole.get("held_m2"))
+        if held is not None:
+            raw = f" (raw {fmt_sig(held * 1e6)})" if held < 0 else ""
+            rows.append(("Hole area held after the window", f"{fmt_sig(max(held, 0.0) * 1e6)} mm²{raw}",
+                         f"{fmt_sig(max(held, 0.0) / IN2, 3)} in²"))
     return rows
 
 
@@ -445,6 +541,12 @@ def _cell(column: Any, v: Any) -> str:
     return fmt_sig(f)
 
 
+_SIGNED_COLUMNS = ("hole_area_m2", "hole_area_lo_m2", "hole_area_hi_m2")
+SIGNED_NOTE = ("raw signed reconstruction s_et − s_t, as in the file: a negative value means the flow is below "
+               "the calibrated nominal, i.e. no hole; the plots and the verdict show the hole area and its band "
+               "clipped at 0.")
+
+
 def _preview(df: pd.DataFrame, summary: Mapping[str, Any] | None = None, n: int = 8) -> dict[str, Any]:
     """Rows at the firing's events (ignition, onset, max, burnout) and spread between, or the first rows."""
     labels: dict[int, str] = {}
@@ -470,6 +572,8 @@ def _preview(df: pd.DataFrame, summary: Mapping[str, Any] | None = None, n: int 
         head = df.head(n)
     return {
         "columns": [str(c) for c in head.columns],
+        # the signed reconstruction columns, marked in the header and explained under the table
+        "signed": [str(c) for c in head.columns if str(c) in _SIGNED_COLUMNS],
         "rows": [[_cell(c, v) for c, v in zip(head.columns, row)] for row in head.itertuples(index=False)],
         "events": [labels.get(i, "") for i in idx],
         "has_events": any(labels.get(i) for i in idx),
@@ -510,6 +614,11 @@ def render_html(
         ) if text
     )
     kind, headline = _verdict_kind(summary) if breach else ("info", "")
+    hole = hole_area_view(summary, (tables_preview or {}).get("hole_area")) if breach else {}
+    hole_note = hole.get("note")
+    for fig in figures:  # the note goes under the hole plot; without plots, under the key numbers
+        if fig["name"] == "hole_area.png" and hole_note:
+            fig["note"], hole_note = hole_note, None
     others = {k: v for k, v in summary.items() if k not in _HANDLED}
     ctx = {
         "title": title,
@@ -517,10 +626,12 @@ def render_html(
         "verdict": verdict_text(summary),
         "verdict_kind": kind,
         "headline": headline,
-        "facts": verdict_facts(summary) if breach else [],
+        "facts": verdict_facts(summary, hole) if breach else [],
         "fault_mode": summary.get("fault_mode"),
         "fault_mode_reason": summary.get("fault_mode_reason"),
-        "key_numbers": key_numbers(summary),
+        "key_numbers": key_numbers(summary, hole),
+        "hole_note": hole_note,
+        "signed_note": SIGNED_NOTE,
         "detector_name": detector.get("name"),
         "detector_rows": detector_rows(detector) if detector else [],
         "other_values": [(k, _fmt(v)) for k, v in others.items() if not (isinstance(v, Mapping) and v)],

@@ -1,5 +1,11 @@
 """Figures of an analysis (matplotlib, Agg canvas, no pyplot state). SI inside; display units here.
 
+Display units follow the file: a firing read in psi or lbf is drawn in psi, lbf and in^2 with
+the SI scale on the right axis; one read in bar in bar; otherwise MPa, N and mm^2 with the US
+customary scale on the right. A hole area is never negative: the band and the held value are
+drawn clipped at 0 (the tables keep the signed reconstruction), and the breach threshold
+delta * s_t0 of the detector is drawn as a line.
+
 Every series is decimated first (:mod:`.decimate`): a 1.2 M-sample firing never reaches
 matplotlib whole.
 """
@@ -15,14 +21,12 @@ from matplotlib.figure import Figure
 from ..results import AnalysisResult
 from ..units import IN2, LBF, MPA, PSI
 from .decimate import decimate_for_plot, decimate_many
+from .html import breach_threshold_m2, fmt_sig
 
-__all__ = ["analysis_figures", "figure_png", "new_figure", "DPI"]
+__all__ = ["analysis_figures", "figure_png", "new_figure", "display_units", "DPI"]
 
 DPI = 110
 N_OUT = 4000
-_MPA_TO_PSI = MPA / PSI
-_MM2_TO_IN2 = 1e-6 / IN2
-_KN_TO_LBF = 1e3 / LBF
 
 
 def new_figure(nrows: int = 1, figsize=(9.0, 4.8), sharex: bool = False):
@@ -44,6 +48,47 @@ def secondary_axis(ax, factor: float, label: str):
     sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda v: v / factor))
     sec.set_ylabel(label)
     return sec
+
+
+def display_units(result: AnalysisResult) -> dict[str, tuple[str, float]]:
+    """Display unit and its SI value per quantity, from the units the firing was read in.
+
+    Keys ``pressure``/``pressure2`` (primary and right-axis unit, [Pa] per unit), ``thrust``/
+    ``thrust2`` ([N] per unit), ``area``/``area2`` ([m^2] per unit); ``gauge`` is
+    ("gauge"|"absolute", offset [Pa] subtracted before display).
+    """
+    units = {k: str(v).strip().lower() for k, v in (getattr(result.firing, "units", None) or {}).items()}
+    p_unit, f_unit = units.get("pressure", ""), units.get("thrust", "")
+    us = p_unit.startswith("psi") or f_unit in ("lbf", "lbs", "lb")
+    if p_unit.startswith("psi"):
+        pressure, pressure2 = ("psi", PSI), ("MPa", MPA)
+    elif p_unit.startswith("bar"):
+        pressure, pressure2 = ("bar", 1e5), ("psi", PSI)
+    else:
+        pressure, pressure2 = ("MPa", MPA), ("psi", PSI)
+    if f_unit in ("lbf", "lbs", "lb"):
+        thrust, thrust2 = ("lbf", LBF), ("N", 1.0)
+    elif f_unit == "n":
+        thrust, thrust2 = ("N", 1.0), ("lbf", LBF)
+    else:  # kN, kgf or unknown: kN reads well from model rockets to large motors
+        thrust, thrust2 = ("kN", 1e3), ("lbf", LBF)
+    mm2, in2 = ("mm$^2$", 1e-6), ("in$^2$", IN2)
+    area, area2 = (in2, mm2) if us else (mm2, in2)
+    # a gauge file (psig, barg, --pressure-gauge) is read as gauge: draw it so, minus the ambient
+    reader = (result.inputs or {}).get("reader")
+    gauge = p_unit.endswith("g") or (isinstance(reader, dict) and bool(reader.get("pressure_gauge")))
+    ambient = _finite((result.inputs or {}).get("ambient_pressure_Pa"))
+    offset = ("gauge", ambient if ambient is not None else 101325.0) if gauge else ("absolute", 0.0)
+    return {"pressure": pressure, "pressure2": pressure2, "thrust": thrust, "thrust2": thrust2,
+            "area": area, "area2": area2, "gauge": offset}
+
+
+def _finite(v) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if np.isfinite(f) else None
 
 
 def _line(ax, t, y, scale: float, **kw):
@@ -90,26 +135,29 @@ def _finish(ax, title: str, ylabel: str):
 
 
 def pressure_figure(result: AnalysisResult) -> Figure:
-    """Measured chamber pressure against the nominal (no-hole) model, MPa with a psi axis.
+    """Measured chamber pressure against the nominal (no-hole) model, in the file's unit (psi,
+    bar, else MPa) with a second unit on the right; gauge when the file was gauge.
 
     The model is drawn full only inside the analysis window, where it is compared with the data;
     outside (ignition transient, tail-off) it is drawn faint.
     """
     fig, (ax,) = new_figure()
     f, rec = result.firing, result.reconstruction
+    du = display_units(result)
+    (unit, per), (unit2, per2), (ref, offset) = du["pressure"], du["pressure2"], du["gauge"]
     _active_span(ax, result)
-    _line(ax, f.time, f.pressure, 1e-6, color="tab:blue", lw=1.0, label="measured")
+    _line(ax, f.time, np.asarray(f.pressure, float) - offset, 1.0 / per, color="tab:blue", lw=1.0, label="measured")
     t = np.asarray(rec.time, dtype=float)
-    pm = np.asarray(rec.pressure_model, dtype=float)
+    pm = np.asarray(rec.pressure_model, dtype=float) - offset
     span = _window(result)
     inside = _inside(t, span)
     if span is not None:  # before and after the window apart: a NaN gap would be bridged
         for part in (t < span[0], t > span[1]):
-            _line(ax, t, np.where(part, pm, np.nan), 1e-6, color="tab:orange", lw=0.8, ls=":", alpha=0.5)
-    _line(ax, t, np.where(inside, pm, np.nan), 1e-6, color="tab:orange", lw=1.2, ls="--", label="nominal model")
+            _line(ax, t, np.where(part, pm, np.nan), 1.0 / per, color="tab:orange", lw=0.8, ls=":", alpha=0.5)
+    _line(ax, t, np.where(inside, pm, np.nan), 1.0 / per, color="tab:orange", lw=1.2, ls="--", label="nominal model")
     _onset(ax, result)
-    secondary_axis(ax, _MPA_TO_PSI, "pressure [psi]")
-    _finish(ax, f"Chamber pressure: {_name(result)}", "pressure (absolute) [MPa]")
+    secondary_axis(ax, per / per2, f"pressure, {ref} [{unit2}]")
+    _finish(ax, f"Chamber pressure: {_name(result)}", f"pressure, {ref} [{unit}]")
     return fig
 
 
@@ -125,55 +173,88 @@ def _name(result: AnalysisResult) -> str:
     return PurePath(result.firing.source).name if result.firing.source else result.motor_name
 
 
-def hole_area_figure(result: AnalysisResult) -> Figure:
-    """Reconstructed hole area with its lo/hi band, mm^2 with an in^2 axis.
+def _threshold_m2(result: AnalysisResult) -> float | None:
+    """delta * s_t0 [m^2] of the detector (docs/model.md, CUSUM onset), s_t0 from the inputs or,
+    without them, the nozzle throat at the start of the analysis window."""
+    rec = result.reconstruction
+    st = np.asarray(rec.nozzle_throat_area, float)
+    active = np.asarray(rec.active, dtype=bool)
+    first = st[active & np.isfinite(st)] if active.shape == st.shape else st[np.isfinite(st)]
+    return breach_threshold_m2(result.breach.detector, result.inputs, float(first[0]) if first.size else None)
 
-    The band is drawn inside the analysis window only (outside it the reconstruction has no
-    meaning); after the window the held last value is drawn dashed.
+
+def hole_area_figure(result: AnalysisResult) -> Figure:
+    """Reconstructed hole area s_h = s_et - s_t (docs/model.md, Algorithm C) with its lo/hi band,
+    clipped at 0, in mm^2 (in^2 for a psi/lbf file) with the other unit on the right, and the
+    detector's breach threshold delta * s_t0 [m^2] as a line.
+
+    A hole area is never negative: a negative raw reading means the flow is below the calibrated
+    nominal (no hole), so the line, the band and the held value are drawn as max(., 0); the
+    tables keep the signed values. The band is drawn inside the analysis window only (outside it
+    the reconstruction has no meaning); after the window the held last value is drawn dashed.
     """
     fig, (ax,) = new_figure()
     rec = result.reconstruction
+    du = display_units(result)
+    (unit, per), (unit2, per2) = du["area"], du["area2"]
     t = np.asarray(rec.time, dtype=float)
     _active_span(ax, result)
     span = _window(result)
     inside = _inside(t, span)
-    sh = np.asarray(rec.hole_area, float)
-    lo = np.where(inside, np.asarray(rec.hole_area_lo, float), np.nan)
-    hi = np.where(inside, np.asarray(rec.hole_area_hi, float), np.nan)
+    raw = np.asarray(rec.hole_area, float)
+    sh = np.maximum(raw, 0.0)  # NaN stays NaN
+    lo = np.maximum(np.where(inside, np.asarray(rec.hole_area_lo, float), np.nan), 0.0)
+    hi = np.maximum(np.where(inside, np.asarray(rec.hole_area_hi, float), np.nan), 0.0)
     idx = decimate_many(t, [lo, hi], N_OUT)
     if idx.size:
-        ax.fill_between(t[idx], lo[idx] * 1e6, hi[idx] * 1e6, color="tab:purple", alpha=0.25, lw=0,
+        ax.fill_between(t[idx], lo[idx] / per, hi[idx] / per, color="tab:purple", alpha=0.25, lw=0,
                         label="uncertainty band")
-    _line(ax, t, np.where(inside, sh, np.nan), 1e6, color="tab:purple", lw=1.2, label="hole area $s_h$")
+    _line(ax, t, np.where(inside, sh, np.nan), 1.0 / per, color="tab:purple", lw=1.2, label="hole area $s_h$")
     if span is not None:
         after = t >= span[1]
         if after.sum() > 1 and np.isfinite(sh[after]).any():
-            _line(ax, t, np.where(after, sh, np.nan), 1e6, color="tab:purple", lw=1.0, ls="--", alpha=0.7,
+            _line(ax, t, np.where(after, sh, np.nan), 1.0 / per, color="tab:purple", lw=1.0, ls="--", alpha=0.7,
                   label="held after the window")
+    threshold = _threshold_m2(result)
+    if threshold is not None:
+        ax.axhline(threshold / per, color="tab:red", lw=1.1, ls="--",
+                   label=f"breach threshold {fmt_sig(threshold / per, 3)} {unit}")
     ax.axhline(0.0, color="0.4", lw=0.6)
     _onset(ax, result)
-    secondary_axis(ax, _MM2_TO_IN2, "hole area [in$^2$]")
-    _finish(ax, f"Case-breach hole area (Algorithm C, {rec.method})", "hole area [mm$^2$]")
+    raw_lo = np.fmin(raw, np.asarray(rec.hole_area_lo, float))[inside]  # the signed line or band, lowest
+    if np.any(raw_lo < 0.0):  # say in the legend where clipping hid a reading, and what it means
+        ax.plot([], [], " ", label=f"raw below 0 (to {fmt_sig(np.nanmin(raw_lo) / per, 3)} {unit}): flow below\n"
+                                   "the calibrated nominal, no hole; drawn as 0")
+    top = max(np.nanmax(hi, initial=0.0), np.nanmax(np.where(inside, sh, np.nan), initial=0.0), threshold or 0.0)
+    top = top / per if top > 0 else 1.0
+    ax.set_ylim(-0.03 * top, 1.15 * top)  # from 0 up, with room for the note above the band
+    secondary_axis(ax, per / per2, f"hole area [{unit2}]")
+    verdict = f"breach at {result.breach.onset_s:.3f} s" if result.breach.detected and result.breach.onset_s is not None \
+        else ("breach" if result.breach.detected else "no breach detected")
+    _finish(ax, f"Case-breach hole area (Algorithm C, {rec.method}): {verdict}", f"hole area [{unit}]")
     return fig
 
 
 def thrust_figure(result: AnalysisResult) -> Figure:
-    """Measured thrust, nozzle and hole thrust and the load-cell model, kN with an lbf axis."""
+    """Measured thrust, nozzle and hole thrust and the load-cell model, in the file's unit (lbf,
+    N, else kN) with a second unit on the right."""
     fig, (ax,) = new_figure()
+    du = display_units(result)
+    (unit, per), (unit2, per2) = du["thrust"], du["thrust2"]
     th = result.thrust
     # measured wide and pale underneath, so the model drawn over it does not hide it
     measured = dict(color="tab:blue", lw=2.6, alpha=0.45, label="measured", zorder=1)
     if th.measured is not None:
-        _line(ax, th.time, th.measured, 1e-3, **measured)
+        _line(ax, th.time, th.measured, 1.0 / per, **measured)
     elif result.firing.thrust is not None:
-        _line(ax, result.firing.time, result.firing.thrust, 1e-3, **measured)
-    _line(ax, th.time, th.nozzle, 1e-3, color="tab:orange", lw=1.1, label="nozzle $F_N$")
-    _line(ax, th.time, th.hole, 1e-3, color="tab:red", lw=1.1, label="hole jet $F_h$")
+        _line(ax, result.firing.time, result.firing.thrust, 1.0 / per, **measured)
+    _line(ax, th.time, th.nozzle, 1.0 / per, color="tab:orange", lw=1.1, label="nozzle $F_N$")
+    _line(ax, th.time, th.hole, 1.0 / per, color="tab:red", lw=1.1, label="hole jet $F_h$")
     site = f", site {th.site}" if th.site else ""
-    _line(ax, th.time, th.axial_model, 1e-3, color="k", lw=1.0, ls="--", label=f"load-cell model{site}")
+    _line(ax, th.time, th.axial_model, 1.0 / per, color="k", lw=1.0, ls="--", label=f"load-cell model{site}")
     _onset(ax, result)
-    secondary_axis(ax, _KN_TO_LBF, "thrust [lbf]")
-    _finish(ax, "Thrust decomposition", "thrust [kN]")
+    secondary_axis(ax, per / per2, f"thrust [{unit2}]")
+    _finish(ax, "Thrust decomposition", f"thrust [{unit}]")
     return fig
 
 
@@ -196,6 +277,11 @@ def residuals_figure(result: AnalysisResult) -> Figure:
     _finish(ax1, "Pressure residual against the nominal model", "residual [%]")
     ax1.set_xlabel("")
     _line(ax2, t, excess, 1.0, color="tab:purple", lw=0.9, label="s_et / s_t - 1")
+    threshold = _threshold_m2(result)
+    if threshold is not None:  # the breach threshold delta s_t0 seen as an excess of s_t: 100 delta s_t0 / s_t [%]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            level = np.where(active & (st > 0), threshold / st * 100.0, np.nan)
+        _line(ax2, t, level, 1.0, color="tab:red", lw=1.0, ls="--", label="breach threshold")
     ax2.axhline(0.0, color="0.4", lw=0.6)
     _onset(ax2, result)
     _finish(ax2, "Effective-throat excess over the nozzle throat", "excess [%]")

@@ -40,6 +40,10 @@ def fan_chart(pred, reconstruction=None, firing=None, title: str = ""):
             xs, ys = decimate_for_plot(t[sel], np.asarray(reconstruction.hole_area, float)[sel] * 1e6, N_OUT)
             ax1.plot(xs, ys, color="0.3", lw=0.9, label="reconstruction (Algorithm C)")
     _band(ax1, fc.time, fc.hole_area, 1e6, "tab:purple", "predicted")
+    rd = getattr(pred, "reading", None)
+    if rd:  # what the data up to the cut-off read, +-2 sigma
+        ax1.errorbar([rd["time_s"]], [rd["hole_area_m2"] * 1e6], yerr=[[2e6 * rd["sigma_m2"]], [2e6 * rd["sigma_m2"]]],
+                     fmt="o", color="k", ms=4, capsize=3, label="reading at the cut-off (+-2 sigma)")
     if firing is not None:
         t = np.asarray(firing.time, float)
         sel = (t >= t0) & (t <= max(pred.to_s, fc.time[-1]) + 0.25 * (pred.to_s - pred.at_s))
@@ -51,11 +55,18 @@ def fan_chart(pred, reconstruction=None, firing=None, title: str = ""):
         ax.axvline(pred.to_s, color="tab:red", lw=0.8, ls=":", label=f"horizon {pred.to_s:.2f} s")
         if pred.onset_s is not None:
             ax.axvline(pred.onset_s, color="tab:orange", lw=0.8, ls=":", label=f"detected onset {pred.onset_s:.2f} s")
+        bo = getattr(pred, "burnout", None)
+        if bo:
+            ax.axvspan(bo["p05"], bo["p95"], color="0.6", alpha=0.25, lw=0,
+                       label=f"predicted burnout {bo['p50']:.2f} s (5-95 %)")
         ax.grid(True, alpha=0.35)
         ax.legend(loc="best", fontsize="small")
     ax1.set_ylabel("hole area [mm$^2$]")
     secondary_axis(ax1, _MM2_TO_IN2, "[in$^2$]")
-    ax1.set_title(title or f"Prognosis from {pred.at_s:.2f} s ({pred.chosen.label if pred.chosen else pred.kind})")
+    w = getattr(pred, "weights", {}) or {}
+    what = (f"average of {len(w)} models, heaviest {max(w, key=w.get)} ({max(w.values()):.2f})" if len(w) > 1
+            else (pred.chosen.label if pred.chosen else pred.kind))
+    ax1.set_title(title or f"Prognosis from {pred.at_s:.2f} s ({what})", fontsize="medium")
     ax2.set_ylabel("chamber pressure [MPa]")
     secondary_axis(ax2, _MPA_TO_PSI, "[psi]")
     ax2.set_xlabel("time [s]")

@@ -37,4 +37,5 @@ def data_quality_view(dq: Mapping[str, Any] | None) -> dict[str, Any] | None:
         cells = [_text(ch.get(key), scale, unit if key == "zero_offset" else u, key) for _, key, scale, u in _COLUMNS]
         rows.append({"role": role, "column": ch.get("column", ""), "cells": cells, "status": ch.get("status")})
         notes += [str(n) for n in ch.get("notes") or ()]
+    notes += [str(n) for n in dq.get("notes") or ()]  # the block's own: redundant channels (srbfdp.io.redundant)
     return {"labels": [c[0] for c in _COLUMNS], "rows": rows, "notes": notes}

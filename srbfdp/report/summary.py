@@ -188,6 +188,11 @@ def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> di
         "breach": {
             "detected": bool(b.detected),
             "onset_s": b.onset_s,
+            # the evidence of srbfdp.diagnose.evidence: P(a breach has begun), the onset's 5-95 %
+            # interval, and the smallest final hole (fraction of the throat) this firing could reveal
+            "probability": b.probability,
+            "onset_interval_s": list(b.onset_interval_s) if b.onset_interval_s else None,
+            "detection_limit_fraction_of_throat": dict(b.detection_limit),
             "max_hole_area_m2": b.max_hole_area_m2,
             "time_of_max_s": b.time_of_max_s,
             "max_hole_fraction_of_throat": _hole_fraction_of_throat(result),

@@ -179,27 +179,45 @@ def write_analysis_report(
     force: bool = False,
     versions: dict | None = None,
     plots: bool = True,
+    progress=None,
+    timings: dict | None = None,
 ) -> Path:
     """Build tables, ``summary.json``, plots and ``index.html`` from an analysis and write them.
 
     ``plots=False`` (``--no-plots``) draws no figures and never imports matplotlib: the folder has
     the tables, ``summary.json`` and an ``index.html`` without images, and no ``plots/``.
+    ``progress(stage)``, optional, is called as each stage starts: ``"tables"``, ``"plots"`` (only
+    with plots), ``"page"``, ``"writing"``; ``timings``, optional, gets the seconds of each
+    (``tables_s``, ``plots_s``, ``page_s``, ``files_s``).
     """
-    from ..io.outputs import check_report_target
-    from .html import render_html
+    import time
 
+    from ..io.outputs import check_report_target
+
+    tick = progress or (lambda stage: None)
+    clock = {} if timings is None else timings
     out = Path(out_dir)
     check_report_target(out, force=force, command="analyze")  # fail before spending time on plots
+    tick("tables")
+    t0 = time.perf_counter()
     from .summary import analysis_summary
     from .tables import analysis_tables
 
     tables = analysis_tables(result)
     summary = analysis_summary(result, versions)
+    clock["tables_s"] = time.perf_counter() - t0
     pngs: dict[str, bytes] = {}
     if plots:
-        from .plots import analysis_figures
+        tick("plots")
+        t0 = time.perf_counter()
+        from .plots import analysis_figures  # matplotlib loads only when a plot is drawn
 
         pngs = figures_to_png(analysis_figures(result))
+        clock["plots_s"] = time.perf_counter() - t0
+    tick("page")
+    t0 = time.perf_counter()
+    from .html import render_html
+
     name = Path(result.firing.source).name if result.firing.source else result.motor_name
     html = render_html(
         f"srbfdp analysis: {name}",
@@ -209,4 +227,9 @@ def write_analysis_report(
         summary.get("versions", {}),
         tables,
     )
-    return write_report(out, summary=summary, tables=tables, figures=pngs, html=html, command="analyze", force=force)
+    clock["page_s"] = time.perf_counter() - t0
+    tick("writing")
+    t0 = time.perf_counter()
+    path = write_report(out, summary=summary, tables=tables, figures=pngs, html=html, command="analyze", force=force)
+    clock["files_s"] = time.perf_counter() - t0
+    return path

@@ -1,0 +1,79 @@
+"""The breach evidence (srbfdp.diagnose.evidence) on synthetic block means with a known answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from srbfdp.diagnose import evidence as ev
+
+N = 200
+TB = np.linspace(0.5, 9.5, N)  # block times [s]
+WB = np.linspace(0.02, 0.98, N)  # web fractions [-]
+NOISE = 1e-3  # block noise, fraction of the throat
+
+
+def _kw(noise=NOISE):
+    return dict(noise_sigma=noise, level_sigma=0.01, shape_sigma=ev.SHAPE_FLOOR, end_sigma=0.0, end_length=0.1)
+
+
+def _smooth_departure(rng, amplitude):
+    """A smooth S_b departure along the web (not the GP's own kernel): a random cubic in w."""
+    c = rng.normal(0.0, 1.0, 4)
+    g = np.polynomial.legendre.legval(2 * WB - 1, c)
+    return amplitude * g / np.max(np.abs(g))
+
+
+def test_smooth_departures_are_not_breaches():
+    rng = np.random.default_rng(1)
+    probs = []
+    for _ in range(20):
+        x = _smooth_departure(rng, 0.05) + NOISE * rng.standard_normal(N)
+        probs.append(ev.breach_evidence(TB, x, WB, **_kw()).probability)
+    assert max(probs) < ev.DECISION, probs
+
+
+@pytest.mark.parametrize("t_on", [2.0, 5.0, 8.5])
+def test_a_step_and_growth_is_found_and_dated(t_on):
+    rng = np.random.default_rng(2)
+    tau = np.clip((TB - t_on) / (TB[-1] - t_on), 0, None)
+    hole = np.where(TB >= t_on, 0.01 + 0.1 * tau**2, 0.0)
+    x = _smooth_departure(rng, 0.03) + hole + NOISE * rng.standard_normal(N)
+    e = ev.breach_evidence(TB, x, WB, **_kw())
+    assert e.probability > ev.DECISIVE
+    lo, hi = e.onset_interval_s
+    assert lo <= t_on <= hi and hi - lo < 1.0
+    assert abs(e.onset_s - t_on) < 0.2
+
+
+@pytest.mark.xfail(reason="issue 13: the hole's interior is not held non-negative, so a falling step can read "
+                          "as a hole that dips and recovers (the CUSUM confirmation guards the analysis)", strict=False)
+def test_a_falling_excess_is_not_a_hole():
+    """A hole only opens: a change point toward less exit area is not a breach (the mirror image is)."""
+    rng = np.random.default_rng(3)
+    step = np.where(TB >= 4.0, -0.05, 0.0)
+    x = step + NOISE * rng.standard_normal(N)
+    assert ev.breach_evidence(TB, x, WB, **_kw()).probability < 0.1
+    assert ev.breach_evidence(TB, -x, WB, **_kw()).probability > ev.DECISIVE
+
+
+def test_detection_limit_separates_what_is_seen():
+    """Linear growth from the onset to A at the end: found above the stated limit, not far below it."""
+    rng = np.random.default_rng(4)
+    base = ev.breach_evidence(TB, NOISE * rng.standard_normal(N), WB, **_kw())
+    limit = base.detection_limit["onset_at_50%_of_web"]
+    assert 0 < limit < 0.5
+    t_on = float(np.interp(0.5, WB, TB))
+    ramp = np.clip((TB - t_on) / (TB[-1] - t_on), 0, None)
+    seen = [ev.breach_evidence(TB, 2.0 * limit * ramp + NOISE * rng.standard_normal(N), WB, **_kw()).probability
+            for _ in range(5)]
+    hidden = [ev.breach_evidence(TB, 0.2 * limit * ramp + NOISE * rng.standard_normal(N), WB, **_kw()).probability
+              for _ in range(5)]
+    assert np.median(seen) > ev.DECISION > np.median(hidden)
+
+
+def test_noisier_data_raise_the_detection_limit():
+    rng = np.random.default_rng(5)
+    quiet = ev.breach_evidence(TB, NOISE * rng.standard_normal(N), WB, **_kw(NOISE))
+    loud = ev.breach_evidence(TB, 10 * NOISE * rng.standard_normal(N), WB, **_kw(10 * NOISE))
+    assert loud.detection_limit["onset_at_90%_of_web"] > quiet.detection_limit["onset_at_90%_of_web"]
