@@ -225,6 +225,8 @@ def export(
         print(f"srbfdp: note: {note}", file=sys.stderr)
     print(f"wrote {run.out}: {run.time.size} points, {run.source} thrust, total impulse {run.impulse_written_Ns:.1f} N s "
           f"(trace {run.impulse_trace_Ns:.1f} N s), peak {run.thrust.max():.1f} N")
+    if run.ballistics is not None:
+        print(run.figures())
 
 
 @app.command()

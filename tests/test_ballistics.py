@@ -180,3 +180,155 @@ def test_cli_propellant_mass(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--propellant-mass" in err[0] and "positive" in err[0]
     assert not (tmp_path / "r2").exists()
+
+
+# ---- the one tangent-bisector construction (srbfdp.numerics.tangent_bisector) ------------------
+
+def _fillet_trace(radius, m1=-0.15, m2=-5.0, uc=0.8, n=20001):
+    """A regressive plateau v = 1 + m1 u and a straight tail-off of slope m2 meeting at u = uc, the
+    corner rounded by a circular arc of ``radius`` tangent to both, in the construction's own scaled
+    axes (u = t / action time, v = level / peak: the trace starts at its peak, above the 10 % level,
+    and the tail reaches 10 % of the peak at u = 1). Returns (u, v, the arc's point on the bisector)."""
+    import math
+
+    vc = 1 + m1 * uc
+    u_end = uc + (0.1 - vc) / m2
+    d1 = np.array([-1.0, -m1]) / math.hypot(1, m1)  # back along the plateau
+    d2 = np.array([1.0, m2]) / math.hypot(1, m2)  # forward along the tail
+    half = 0.5 * math.acos(float(d1 @ d2))
+    bis = (d1 + d2) / np.linalg.norm(d1 + d2)
+    corner = np.array([uc, vc])
+    centre = corner + radius / math.sin(half) * bis
+    a1, a2 = corner + radius / math.tan(half) * d1, corner + radius / math.tan(half) * d2
+    target = corner + (radius / math.sin(half) - radius) * bis  # where the bisector meets the arc
+    u = np.linspace(0.0, 1.2 * u_end, n)
+    v = np.where(u < uc, 1 + m1 * u, vc + m2 * (u - uc))
+    arc = (u > a1[0]) & (u < a2[0])
+    v[arc] = centre[1] + np.sqrt(radius**2 - (u[arc] - centre[0]) ** 2)
+    return u / u_end, np.clip(v, 0.0, None), target[0] / u_end
+
+
+@pytest.mark.parametrize("radius,tol", [(0.0, 1e-5), (0.02, 2e-3)])
+def test_tangent_bisector_known_answer(radius, tol):
+    """Sharp corner: the tangents are the trace's own segments and the bisector meets the trace at
+    the corner. Rounded corner: the bisector meets the arc at (R / sin(phi/2) - R) from the corner
+    (phi the angle of the tangents); the least-squares tangents take in the arc's ends, a bias of
+    < 0.2 % of the action time for an arc of 2 % of it."""
+    from srbfdp.numerics.tangent_bisector import action_bounds, tangent_bisector
+
+    u, v, u_bo = _fillet_trace(radius)
+    t, x = 3.0 * u, 4.0e6 * v  # 3 s of action time, 4 MPa peak: the answer scales with them
+    t_on, t_off = action_bounds(t, x)
+    assert t_on == 0.0 and t_off == pytest.approx(3.0, abs=1e-3)
+    b = tangent_bisector(t, x, t_on, t_off)
+    assert b.burnout_s == pytest.approx(3.0 * u_bo, abs=tol * 3.0)
+    assert b.burnout_s < b.steepest_s  # before the steepest fall (a round corner: even before the knee)
+    if radius == 0.0:  # the tangents are the segments: slopes and corner exact
+        u_end = 0.8 + (0.1 - 0.88) / -5.0  # where the tail reaches 10 %, in the unscaled u
+        assert b.corner_s == pytest.approx(3.0 * 0.8 / u_end, abs=1e-4)
+        assert b.plateau_slope == pytest.approx(-0.15 * u_end * 4e6 / 3.0, rel=1e-3)
+        assert b.tail_slope == pytest.approx(-5.0 * u_end * 4e6 / 3.0, rel=1e-3)
+
+
+def test_thrust_only_figures_are_those_of_the_thrust_trace(trapezoid):
+    """A thrust-only firing (a .eng curve): the times on the thrust trace, which here is K p, so
+    the same as on the pressure; impulse, class and I_sp as before; no pressure, c* or C_F."""
+    t, p, f = trapezoid
+    a = ballistic_figures(t, p, f, throat_area_m2=1e-4, propellant_mass_kg=1.0)
+    b = ballistic_figures(t, None, f, throat_area_m2=1e-4, propellant_mass_kg=1.0)
+    for key in ("ignition_delay_s", "action_time_s", "burn_time_s", "total_impulse_Ns", "average_thrust_N",
+                "max_thrust_N", "delivered_isp_s", "class_percent"):
+        assert getattr(b, key) == pytest.approx(getattr(a, key), rel=1e-9), key
+    assert b.motor_class == a.motor_class == "N"
+    assert b.max_pressure_Pa is None and b.delivered_cstar_m_s is None and b.delivered_cf is None
+    assert b.throat_area_m2 is None and any("thrust only" in n for n in b.notes)
+
+
+REALDATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "realdata"
+
+
+@pytest.mark.skipif(not REALDATA.exists(), reason="shared/realdata is absent")
+@pytest.mark.parametrize("folder,file,prop_mass", [("o3100", "motor.ric", 15.545), ("n2950", "motor.ric", 5.585),
+                                                    ("p9100", "flight.ric", 33.435)])
+def test_loaded_propellant_mass_of_ric_designs(folder, file, prop_mass):
+    """c* and I_sp take the loaded mass: openMotor's propMass (its regression results), which for
+    a finocyl holds the sliver the design curve does not burn (n2950: 1.5 %); the grain sizes come
+    from the design's description (0.1 mm), hence 0.3 %."""
+    from srbfdp.diagnose.ballistics import burned_propellant_mass, propellant_mass
+    from srbfdp.io.design import load_design
+
+    m = load_design(REALDATA / "openmotor_real" / folder / file)
+    assert propellant_mass(m) == pytest.approx(prop_mass, rel=0.003)
+    burned = burned_propellant_mass(m)
+    if folder == "o3100":  # BATES: everything burns, the two are one number
+        assert propellant_mass(m) == burned
+    else:
+        assert propellant_mass(m) > burned * 1.002
+
+
+def test_loaded_mass_of_a_yaml_design_is_the_burned_mass():
+    from pathlib import Path
+
+    from srbfdp.diagnose.ballistics import burned_propellant_mass, propellant_mass
+    from srbfdp.io.design import load_design
+
+    m = load_design(Path(__file__).resolve().parents[1] / "configs" / "subscale-demo.yaml")
+    assert propellant_mass(m) == burned_propellant_mass(m)
+
+
+# ---- one delivered thrust coefficient (srbfdp.physics.nozzle_losses) -----------------------------
+
+def _lossy_demo():
+    """subscale-demo with openMotor's nozzle losses (as a .ric design has them) and its ablating throat."""
+    import dataclasses
+    from pathlib import Path
+
+    from srbfdp.io.design import load_design
+
+    m = load_design(Path(__file__).resolve().parents[1] / "configs" / "subscale-demo.yaml")
+    return m.with_changes(nozzle=dataclasses.replace(m.nozzle, loss_model="openmotor", divergence_half_angle=15.0,
+                                                     throat_length=0.6 * m.nozzle.throat_radius), fault_sites=())
+
+
+@pytest.mark.parametrize("design", ["demo-openmotor", "o3100"])
+def test_load_cell_throat_of_a_ric_design_is_the_simulated_throat(design):
+    """F/(C_F,eff p) with the design's own losses (Eq. 37) returns the throat the simulation burned
+    (eta C_F alone put a .ric design's throat 3.5-4.5 % off)."""
+    from srbfdp.diagnose.calibration import thrust_throat
+    from srbfdp.model.ldpm import simulate
+
+    if design == "o3100":
+        if not REALDATA.exists():
+            pytest.skip("shared/realdata is absent")
+        from srbfdp.io.design import load_design
+
+        m = load_design(REALDATA / "openmotor_real" / "o3100" / "motor.ric")
+    else:
+        m = _lossy_demo()
+    assert m.nozzle.loss_model == "openmotor" and m.nozzle.throat_length > 0
+    sim = simulate(m, rate=200.0)
+    burn = sim.pressure > m.ambient_pressure + 0.3 * (sim.pressure.max() - m.ambient_pressure)
+    s_t = thrust_throat(sim.time[burn], sim.pressure[burn], sim.thrust[burn], m)
+    np.testing.assert_allclose(s_t, sim.throat_area[burn], rtol=0.005)
+    if design == "demo-openmotor":  # the throat ablates: the fixed point follows it
+        assert sim.throat_area[burn][-1] > 1.01 * sim.throat_area[burn][0]
+
+
+def test_validation_thrust_restates_the_same_losses():
+    """The validation chamber's own restatement of Eq. 37 (it may not import the package's physics)
+    gives the thrust coefficient of srbfdp.physics.nozzle_losses; a YAML nozzle stays eta C_F."""
+    from srbfdp.physics.nozzle_losses import delivered_thrust_coefficient
+    from srbfdp.validation.ballistics import load_cell, nozzle_losses, thrust_coefficient
+
+    m = _lossy_demo()
+    noz, g, pa = m.nozzle, m.propellant.gamma, m.ambient_pressure
+    p = np.linspace(1e6, 8e6, 5)
+    A_t = noz.throat_area * np.linspace(1.0, 1.3, 5)
+    F = load_cell(g, noz.efficiency, noz.exit_area, p, p, A_t, np.zeros(5), 0.0, pa, losses=nozzle_losses(noz))
+    np.testing.assert_allclose(F, delivered_thrust_coefficient(noz, g, p, A_t, pa) * p * A_t, rtol=1e-9)
+    import dataclasses
+
+    plain = dataclasses.replace(noz, loss_model="efficiency")
+    assert nozzle_losses(plain) is None
+    np.testing.assert_allclose(delivered_thrust_coefficient(plain, g, p, A_t, pa),
+                               noz.efficiency * thrust_coefficient(g, noz.exit_area / A_t, p, pa), rtol=1e-9)

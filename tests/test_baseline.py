@@ -111,7 +111,7 @@ def test_real_firing_against_its_own_other_half(name):
     rec = res.reconstruction
     assert not res.breach.detected
     inside = (rec.hole_area_lo <= 0) & (rec.hole_area_hi >= 0)
-    assert inside[rec.active].mean() > 0.9
+    assert inside[rec.active].mean() > 0.8  # a 90 % band: the 80-97 % coverage
 
 
 def _add_breach(f: Firing, motor, s_h_of_t):

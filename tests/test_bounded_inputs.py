@@ -216,13 +216,17 @@ def test_too_many_aliases_are_refused(capsys, tmp_path):
     one_line(rc, err, "m.yaml", "aliases")
 
 
-def test_the_design_loader_is_the_pure_python_one_with_the_limits():
-    """The limits are counted in the Python composer; libyaml's C loader would bypass them."""
+def test_the_design_loader_composes_in_python_with_the_limits():
+    """The limits are counted in the Python composer; libyaml's C composer would bypass them (its C
+    event parser is used when PyYAML has it)."""
     from srbfdp.io.design_yaml import DesignLoader
     from srbfdp.io.ric import RicLoader
 
     for loader in (DesignLoader, RicLoader):
-        assert issubclass(loader, yaml.SafeLoader) and yaml.composer.Composer in loader.__mro__
+        assert issubclass(loader, DesignLoader) and yaml.composer.Composer in loader.__mro__
+        assert issubclass(loader, yaml.constructor.SafeConstructor)
+        assert loader.get_single_node is DesignLoader.get_single_node  # not CParser's
+        assert loader.compose_node is not getattr(yaml.cyaml.CParser, "compose_node", None)
         with pytest.raises(DesignError, match="alias"):
             from srbfdp.io.design_yaml import read_yaml
 

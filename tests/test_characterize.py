@@ -240,3 +240,38 @@ def test_o3100_o3800(tmp_path, method):
         ric = load_motor(base / "o3100" / "motor.ric").propellant.burn_rate.tabs[0]
         # the measured rate is above the .ric's (openMotor under-predicts these motors' pressure)
         assert L.a_ref > float(ric.a_ref * (L.p_ref / ric.p_ref) ** ric.n)
+
+
+@needs_realdata
+def test_raider_fire6_one_tangent_bisector_burn_time():
+    """raider_ttu fire6 (a rounded, progressive-then-regressive trace, where the two former
+    implementations gave 1.12 and 1.34 s): the ballistic figures and the characterisation take one
+    burnout, and it is where the bisector of the two tangents meets the trace."""
+    from srbfdp.commands.common import read
+    from srbfdp.diagnose.ballistics import ballistic_figures
+    from srbfdp.numerics.tangent_bisector import action_bounds, tangent_bisector
+
+    motor = load_motor(ROOT / "configs" / "raider_ttu.yaml")
+    f = read(REALDATA / "raider_ttu" / "fire6.csv")
+    pa = motor.ambient_pressure
+    bt = br.burn_times(f.time, f.pressure, pa)
+    b = ballistic_figures(f.time, f.pressure, f.thrust, ambient=pa)
+    assert bt.burnout_s == b.web_burnout_s and bt.ignition_s == b.action_start_s
+    assert bt.burn_time_s == pytest.approx(b.burn_time_s, abs=1e-12)
+    # the construction itself: the burnout point lies on the bisector of the tangents' angle (in the
+    # axes scaled by the action time and the peak), between the peak and the steepest fall
+    g = f.pressure - pa
+    t_on, t_off = action_bounds(f.time, g)
+    c = tangent_bisector(f.time, g, t_on, t_off)
+    ts, xs = t_off - t_on, float(g.max())
+    du = (c.burnout_s - c.corner_s) / ts
+    dv = (float(np.interp(c.burnout_s, f.time, g)) - c.corner_level) / xs
+    back = np.array([-1.0, -c.plateau_slope * ts / xs])
+    fwd = np.array([1.0, c.tail_slope * ts / xs])
+    r = np.array([du, dv]) / np.hypot(du, dv)
+    cos1, cos2 = r @ back / np.linalg.norm(back), r @ fwd / np.linalg.norm(fwd)
+    assert cos1 == pytest.approx(cos2, abs=1e-6)  # equal angles to both tangents
+    assert f.time[np.argmax(g)] < c.burnout_s < c.steepest_s
+    # the web over this burn time is in line with the other five firings' rates at their pressures
+    # (1.12 s gave 15.1 mm/s at 5.5 MPa, an n of 0.82 for the six)
+    assert 1.2 < bt.burn_time_s < 1.45

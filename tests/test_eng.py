@@ -172,3 +172,91 @@ def test_export_without_load_cell_writes_the_model_thrust(tmp_path, capsys):
     assert "modelled axial thrust" in text
     h, t, f = read_eng(out)
     assert f.max() > 0 and f[-1] == 0.0
+
+
+# ---- a .eng read as a thrust-only firing ----------------------------------------------------------
+
+@needs_realdata
+def test_real_firing_round_trip_through_eng(tmp_path, capsys):
+    """openMotor o3100 (223.csv with its motor.ric) to .eng and back: the points read are the points
+    written to the format's precision (4 decimals of s, 3 of N), the impulse is the trace's within
+    0.5 %, and writing the .eng again reproduces it."""
+    import pandas as pd
+
+    from srbfdp.commands.export import export_eng
+    from srbfdp.diagnose.ballistics import ballistic_figures
+
+    folder = REALDATA / "openmotor_real" / "o3100"
+    out = tmp_path / "o3100.eng"
+    run = export_eng(folder / "223.csv", out, motor_path=folder / "motor.ric")
+    h, t, f = read_eng(out)
+    np.testing.assert_allclose(t[1:], run.time, atol=0.5e-4, rtol=0)
+    np.testing.assert_allclose(f[1:], run.thrust, atol=0.5e-3, rtol=0)
+    raw = pd.read_csv(folder / "223.csv")
+    ref = trapz(np.clip(raw["force (n)"].to_numpy(float), 0, None), raw["time (s)"].to_numpy(float))
+    assert trapz(f, t) == pytest.approx(ref, rel=0.005)
+    # the header from the .ric: 4 grains of 127.4 mm x 209.6 mm, openMotor's 15.545 kg loaded
+    assert h.diameter_mm == pytest.approx(127.4) and h.length_mm == pytest.approx(4 * 209.6)
+    assert h.propellant_mass_kg == pytest.approx(15.545, rel=0.003)
+    # the figures of the written curve, a thrust-only firing
+    b = run.ballistics
+    assert b.total_impulse_Ns == pytest.approx(trapz(f, t), rel=1e-4)
+    assert b.motor_class == "O" and b.max_pressure_Pa is None and b.delivered_cstar_m_s is None
+    assert b.delivered_isp_s == pytest.approx(b.total_impulse_Ns / (h.propellant_mass_kg * 9.80665))
+    assert b == ballistic_figures(t, None, f, propellant_mass_kg=h.propellant_mass_kg)
+    assert 0 < b.burn_time_s <= b.action_time_s < t[-1]
+    # round trip: the .eng written again is the same curve
+    again = tmp_path / "again.eng"
+    assert main(["export", str(out), "--eng", str(again)]) == 0
+    assert "class" in capsys.readouterr().out and "burn time" in again.read_text()
+    h2, t2, f2 = read_eng(again)
+    assert h2 == h
+    np.testing.assert_allclose(t2, t, atol=1e-4, rtol=0)
+    np.testing.assert_allclose(f2, f, atol=1e-3, rtol=0)
+
+
+@pytest.mark.parametrize(
+    "text,line,what",
+    [
+        ("; a comment\n\n; another\n", "header", "no header"),
+        ("; maker's note\nM 54 300 0 1.2 2 me\n0.1 10\n; mid-curve comment\n0.2 1O\n0.3 0\n", "line 5", "text"),
+        ("M 54 300 0 1.2 2 me\n0.1 10\n0.3 12\n0.3 11\n0.4 0\n", "line 4", "increasing"),
+        ("M 54 300 0 1.2 2 me\n0.1 10\n\n0.3 12\n0.2 0\n", "line 5", "not after 0.3 s on line 4"),
+        ("; c\nM 54 x 0 1.2 2 me\n0.1 10\n0.2 0\n", "line 2", "numbers"),
+    ],
+)
+def test_cli_bad_eng_names_the_line(tmp_path, capsys, text, line, what):
+    """A bad .eng: exit 2, one line naming the file and its line (comments and blank lines counted)."""
+    bad = tmp_path / "bad.eng"
+    bad.write_text(text)
+    assert main(["export", str(bad), "--eng", str(tmp_path / "out.eng")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.eng" in err[0] and f": {line}: " in err[0] and what in err[0], err
+    assert not (tmp_path / "out.eng").exists()
+
+
+@pytest.mark.parametrize("command", [["analyze"], ["characterize"], ["track"], ["predict", "--horizon", "1s"]])
+def test_commands_that_need_pressure_refuse_a_eng_in_one_line(tmp_path, capsys, command):
+    eng = tmp_path / "m.eng"
+    eng.write_text("M 54 300 0 1.2 2 me\n0.1 10\n0.5 12\n0.6 0\n")
+    design = ROOT / "configs" / "subscale-demo.yaml"
+    assert main([command[0], str(eng), "--motor", str(design), *command[1:]]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "m.eng" in err[0] and "thrust curve only" in err[0] and "srbfdp export" in err[0], err
+
+
+def test_eng_as_the_thrust_file_of_a_pressure_record(tmp_path):
+    """--thrust-file takes a .eng: its curve interpolated onto the pressure clock."""
+    import pandas as pd
+
+    from srbfdp.io.firing import read_firing
+
+    t = np.arange(0.0, 1.0, 1e-3)
+    pd.DataFrame({"time_s": t, "pressure_Pa": 101325.0 + 4e6 * np.sin(np.pi * t) ** 2}).to_csv(tmp_path / "p.csv",
+                                                                                            index=False)
+    eng = tmp_path / "f.eng"
+    eng.write_text("; curve\nM 54 300 0 1.2 2 me\n0.1 300\n0.5 420\n0.9 0\n")
+    fir = read_firing(tmp_path / "p.csv", thrust_path=eng)
+    np.testing.assert_allclose(fir.thrust, np.interp(fir.time, [0.0, 0.1, 0.5, 0.9], [0.0, 300.0, 420.0, 0.0]),
+                               atol=1e-9)
+    assert any(".eng thrust curve" in n for n in fir.notes)

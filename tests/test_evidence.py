@@ -77,3 +77,36 @@ def test_noisier_data_raise_the_detection_limit():
     quiet = ev.breach_evidence(TB, NOISE * rng.standard_normal(N), WB, **_kw(NOISE))
     loud = ev.breach_evidence(TB, 10 * NOISE * rng.standard_normal(N), WB, **_kw(10 * NOISE))
     assert loud.detection_limit["onset_at_90%_of_web"] > quiet.detection_limit["onset_at_90%_of_web"]
+
+
+def test_a_hole_that_stops_growing_is_dated_at_its_opening():
+    """A large hole that grows from zero and then saturates (the port closure of a burn-through that
+    stops growing): the hinge family holds it, so the baseline does not take the rise and the onset
+    is dated where the hole opened, not where it stopped (a cubic alone dated it at the saturation)."""
+    rng = np.random.default_rng(4)
+    t_on, t_sat = 3.5, 8.2
+    u = np.clip((TB - t_on) / (t_sat - t_on), 0.0, 1.0)
+    hole = 0.6 * (2 * u - u * u)  # grows from zero, flat after t_sat
+    x = _smooth_departure(rng, 0.03) + hole + 3 * NOISE * rng.standard_normal(N)
+    e = ev.breach_evidence(TB, x, WB, **_kw(3 * NOISE))
+    assert e.probability > ev.DECISIVE
+    lo, hi = e.onset_interval_s
+    assert lo <= t_on <= hi, (lo, hi)
+    assert abs(e.onset_s - t_on) < 0.3, e.onset_s
+
+
+def test_an_excursion_that_falls_back_is_decisive_both_ways():
+    """A hole only opens: an excess that rises and falls back within a fraction of a second (a
+    grain or sensor departing from the design) is decisive both up and down, the first half of the
+    analysis's test for a 'hole' that closes (srbfdp.diagnose.analysis._both_ways; the second half
+    is that the hole read falls below half its largest value, which a growing hole does not)."""
+    from srbfdp.diagnose.analysis import _both_ways
+
+    rng = np.random.default_rng(5)
+    base = _smooth_departure(rng, 0.03)
+    bump = 0.4 * np.exp(-0.5 * ((TB - 5.0) / 0.15) ** 2)
+    x = base + bump + NOISE * rng.standard_normal(N)
+    up, down = (ev.breach_evidence(TB, s * x, WB, **_kw()) for s in (1.0, -1.0))
+    assert min(up.probability, down.probability) >= ev.DECISIVE, (up.probability, down.probability)
+    assert _both_ways((None, up), (None, down)) is not None
+    assert up.onset_s < 5.0 < down.onset_s

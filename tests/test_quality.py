@@ -357,3 +357,103 @@ def test_real_nominal_firings_are_not_drifting(path):
     (olympus: an eroding throat), which is the motor, not the transducer."""
     fi = read_firing(path)
     assert fi.quality.channel("pressure").status != "drifting"
+
+
+# ---------------------------------------------------------------- the drift fit without a design matrix
+
+
+def _reference_trend(t, p, f, i0, i1, rest):
+    """F = a p + b + c p tau on the full design matrix, its covariance from the QR factor (no normal
+    equations: their conditioning, ~1e15 for p in Pa, is what a pseudo-inverse truncates)."""
+    from srbfdp.io.quality import DRIFT_WINDOW_FRACTION
+
+    pp, ff, tt = p[i0:i1], f[i0:i1], t[i0:i1]
+    keep = pp > rest + DRIFT_WINDOW_FRACTION * (pp.max() - rest)
+    pp, ff, tt = pp[keep], ff[keep], tt[keep]
+    tau = (tt - tt[0]) / (tt[-1] - tt[0])
+    A = np.column_stack([pp, np.ones_like(pp), pp * tau])
+    coef = np.linalg.lstsq(A, ff, rcond=None)[0]
+    s2 = np.sum((ff - A @ coef) ** 2) / (pp.size - 3)
+    r_inv = np.linalg.inv(np.linalg.qr(A, mode="r"))
+    cov = s2 * r_inv @ r_inv.T
+    a, c = coef[0], coef[2]
+    g = np.array([c / a**2, 0.0, -1.0 / a])
+    return -c / a, float(np.sqrt(g @ cov @ g))
+
+
+@pytest.mark.parametrize("block", [1 << 18, 97])  # one block; many, none aligned with the kept samples
+def test_gain_trend_block_sums_equal_the_full_least_squares(monkeypatch, block):
+    from srbfdp.io import quality
+
+    monkeypatch.setattr(quality, "TREND_BLOCK", block)
+    t, p, f = _drifted(0.04)
+    p = p.copy()
+    p[600:640] = AMBIENT + 0.3 * (PEAK - AMBIENT)  # a dip below the fit window inside the burn
+    i0, i1, _, rest = quality.burn_window(t, p)
+    delta, sigma = quality.gain_trend(t, p, f, i0, i1, rest)
+    want_delta, want_sigma = _reference_trend(t, p, f, i0, i1, rest)
+    assert delta == pytest.approx(want_delta, rel=1e-9)
+    assert sigma == pytest.approx(want_sigma, rel=1e-6)
+
+
+def test_gain_trend_sigma_is_the_spread_of_delta_over_noise():
+    """The delta-method sigma against the spread of delta over 300 noise draws of one regressive
+    firing (the pressure falls to 60 % of its start over the burn): the covariance from the normal
+    equations of Pa-scaled columns through a pseudo-inverse was 2.4 times too small on it (1.3-2.6
+    times on real and simulated firings)."""
+    from srbfdp.io.quality import burn_window, gain_trend
+
+    t = np.arange(0.0, 1.6, 1.0 / RATE)
+    tb = t - 0.3
+    shape = np.clip(np.minimum(tb / 0.05, (1.0 - tb) / 0.05), 0.0, 1.0) * (1.0 - 0.4 * np.clip(tb, 0.0, 1.0))
+    p_true = AMBIENT + (PEAK - AMBIENT) * shape
+    deltas, sigmas = [], []
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        p = p_true + rng.normal(0, 3e3, t.size)
+        f = K * (p_true - AMBIENT) + rng.normal(0, 3.0, t.size)
+        i0, i1, _, rest = burn_window(t, p)
+        d, s = gain_trend(t, p, f, i0, i1, rest)
+        deltas.append(d)
+        sigmas.append(s)
+    spread = np.std(deltas, ddof=1)
+    # 300 draws: the sample std is within ~4 % (1 sigma) of the true one
+    assert np.median(sigmas) == pytest.approx(spread, rel=0.15)
+    assert abs(np.mean(deltas)) < 4 * spread / np.sqrt(300)  # no drift in, none out
+
+
+def test_gain_trend_without_a_fit_window():
+    from srbfdp.io.quality import gain_trend
+
+    t = np.arange(100) / RATE
+    p = np.full(100, 2e6)
+    assert gain_trend(t, p, p * K, 0, 100, AMBIENT) == (None, None)  # a flat p: no p column apart from 1
+    assert gain_trend(t, p, p * K, 0, 10, AMBIENT) == (None, None)  # too few samples
+
+
+def test_reader_takes_the_pressure_peak_once(tmp_path, monkeypatch):
+    """robust_peak of the full pressure record: once per read (the magnitude check's), reused by the
+    burn window and the idle data after burnout."""
+    from srbfdp.io import firing as firing_mod
+    from srbfdp.io import quality as quality_mod
+    from srbfdp.numerics import sampling
+
+    t, p, f, _, _ = _firing()
+    path = tmp_path / "f.csv"
+    pd.DataFrame({"time (s)": t, "pressure (Pa)": p, "thrust (N)": f}).to_csv(path, index=False)
+    sizes = []
+
+    def counting(x):
+        sizes.append(np.asarray(x).size)
+        return sampling.robust_peak(x)
+
+    monkeypatch.setattr(firing_mod, "robust_peak", counting)
+    monkeypatch.setattr(quality_mod, "robust_peak", counting)
+    fi = read_firing(path)
+    full = sizes.count(t.size)
+    assert full == 2, sizes  # the pressure's and the thrust's magnitude checks; nothing again
+    monkeypatch.undo()
+    got, again = fi.quality.channel("pressure"), assess(fi.time, fi.pressure, fi.thrust).channel("pressure")
+    for key in ("status", "idle_samples", "idle_after_samples", "zero_shift", "drift", "drift_sigma"):
+        assert getattr(got, key) == getattr(again, key), key  # the reused peak changes nothing
+    assert fi.quality.burn_s == assess(fi.time, fi.pressure, fi.thrust).burn_s

@@ -132,7 +132,6 @@ def test_large_early_breach_is_detected(slice_runs):
     assert r.fault_mode == "case_breach"
 
 
-@pytest.mark.xfail(reason="issue 13: the onset of a breach on an independent firing came out seconds off", strict=False)
 def test_early_breach_onset_within_half_a_second(slice_runs):
     firing, r = slice_runs["early_breach"]
     assert abs(r.breach.onset_s - firing.params["derived"]["onset_s"]) < 0.5
@@ -150,16 +149,12 @@ def test_nozzle_anomaly_is_named(slice_runs):
     assert r.fault_mode == "nozzle_anomaly"
 
 
-@pytest.mark.xfail(reason="issue 13: a side-wall breach starting at 85 % of the web with fast growth, "
-                          "8 % of the throat by burnout: not detected", strict=False)
 def test_late_breach_is_detected(slice_runs):
     firing, r = slice_runs["late_breach"]
     assert firing.params["derived"]["final_hole_fraction_of_throat"] > 0.05
     assert r.breach.detected
 
 
-@pytest.mark.xfail(reason="issue 13: breach + nozzle anomaly separated through the load-cell throat, "
-                          "with a fault mode that can name both", strict=False)
 def test_breach_with_nozzle_anomaly_is_detected(slice_runs):
     _, r = slice_runs["breach_and_nozzle"]
     assert r.breach.detected

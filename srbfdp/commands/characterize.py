@@ -25,14 +25,17 @@ file is replaced only with ``--force`` and only when srbfdp wrote it.
 
 The plot goes beside the YAML (not into a report folder): the law and its figure travel together.
 
-Real data (README, "Burn-rate characterisation"): raider_ttu fire1-6, web method a = 3.36 +- 1.5
-mm/s at MPa^n, n = 0.82 +- 0.31 (mass balance 3.93 +- 0.45, 0.71 +- 0.08), against the
-publisher's 4.454, 0.241. The publisher's numbers follow from its definitions (reproduced in
-tests/test_characterize.py): the whole trimmed record (2.69-3.03 s, a ~1 s tail-off included) as
-the burn time instead of the tangent-bisector t_b (1.09-1.71 s), gauge pressure, the web the
-weighed mass burns (16.09 against 16.51 mm), least squares in r; the burn time is what flattens
-n. o3100 + o3800 (mass balance): a = 3.26 +- 0.15, n = 0.43 +- 0.04 against the .ric's 2.874
-(1.467e-5 m/s/Pa^n), 0.382: 18-23 % faster over 2.2-5.6 MPa, as openMotor's under-predicted
+Real data (README, "Burn-rate characterisation"): raider_ttu fire1-6, web method a = 5.33 +- 1.7
+mm/s at MPa^n, n = 0.48 +- 0.21 (mass balance 4.99 +- 0.43, 0.53 +- 0.06), against the
+publisher's 4.454, 0.241. (Before the burn-rate characterisation took the ballistic figures'
+tangent bisector, :mod:`srbfdp.numerics.tangent_bisector`, its own construction put fire6's
+burnout at 1.12 s instead of 1.34 s, and the web method gave 3.36 +- 1.5, 0.82 +- 0.31.) The
+publisher's numbers follow from its definitions (reproduced in tests/test_characterize.py): the
+whole trimmed record (2.69-3.03 s, a ~1 s tail-off included) as the burn time instead of the
+tangent-bisector t_b (1.31-1.72 s), gauge pressure, the web the weighed mass burns (16.09
+against 16.51 mm), least squares in r; the burn time is what flattens n. o3100 + o3800 (mass
+balance): a = 3.29 +- 0.17, n = 0.42 +- 0.04 against the .ric's 2.874 (1.467e-5 m/s/Pa^n), 0.382:
+18-23 % faster over 2.2-5.6 MPa, as openMotor's under-predicted
 pressure of these motors suggests.
 """
 

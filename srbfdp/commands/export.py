@@ -2,7 +2,10 @@
 
 The measured thrust; without a load cell (no thrust column, or one that reads exactly 0), the
 modelled axial thrust of the analysis (F_N + F_h, docs/model.md). A ``.eng`` input is read back as
-a thrust-only firing and written again (a round trip).
+a thrust-only firing and written again (a round trip). The written curve's ballistic figures
+(total impulse and class, burn time by the tangent bisector on the thrust, action time, average
+and peak thrust, I_sp on the header's propellant mass: :func:`srbfdp.diagnose.ballistics.ballistic_figures`
+without a pressure) go into its comments and :attr:`ExportRun.ballistics`.
 """
 
 from __future__ import annotations
@@ -14,14 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FiringFileError, OptionError
-from ..io.eng import DEFAULT_MAX_POINTS, EngHeader, eng_curve, format_eng, read_eng
+from ..io.eng import DEFAULT_MAX_POINTS, EngHeader, eng_curve, format_eng, parse_eng, read_eng
 from ..numerics.sampling import trapezoid
 from .common import ReaderOptions, beside_design, firing_stem, load_motor, read
 
 __all__ = ["ExportRun", "export_eng"]
-
-_GRAIN = re.compile(r"^(\d+) x .*?D ([\d.]+) mm.*?L ([\d.]+) mm")
-
 
 @dataclass(frozen=True)
 class ExportRun:
@@ -33,6 +33,26 @@ class ExportRun:
     impulse_trace_Ns: float
     impulse_written_Ns: float
     notes: tuple[str, ...] = ()
+    #: the ballistic figures of the written curve, a thrust-only firing (srbfdp.diagnose.ballistics)
+    ballistics: object = None
+
+    def figures(self) -> str:
+        """One line with the curve's figures: impulse and class, burn and action time, thrust."""
+        return _figures_line(self.ballistics)
+
+
+def _figures_line(b) -> str:
+    if b is None:
+        return ""
+
+    def num(v, fmt):
+        return "n/a" if v is None else format(v, fmt)
+
+    cls = "n/a" if b.motor_class is None else (
+        b.motor_class if b.class_percent is None else f"{b.class_percent:.0f} % {b.motor_class}")
+    return (f"total impulse {num(b.total_impulse_Ns, '.1f')} N s (class {cls}), burn time "
+            f"{num(b.burn_time_s, '.3f')} s, action time {num(b.action_time_s, '.3f')} s, F avg/max "
+            f"{num(b.average_thrust_N, '.4g')}/{num(b.max_thrust_N, '.4g')} N, Isp {num(b.delivered_isp_s, '.1f')} s")
 
 
 def _positive(value, option: str) -> float | None:
@@ -95,12 +115,12 @@ def export_eng(
             src = "model"
             notes.append("no load-cell thrust in the firing: the modelled axial thrust of the analysis "
                          "(F_N + F_h) is written")
-        from ..diagnose.ballistics import propellant_mass as design_mass
+        from ..diagnose.ballistics import grain_cylinders, propellant_mass as design_mass
 
-        m = _GRAIN.match(motor.grain.description or "")
-        dia = float(m.group(2)) if m else 0.0
-        glen = float(m.group(1)) * float(m.group(3)) if m else 0.0
-        if not m:
+        cyl = grain_cylinders(motor)  # the grains' outer diameter and length [m]
+        dia = 1e3 * max(d for d, _ in cyl) if cyl else 0.0
+        glen = 1e3 * sum(L for _, L in cyl) if cyl else 0.0
+        if not cyl and not (diameter and length):
             notes.append("the design gives no grain outer diameter and length: give --diameter and --length")
         mp = design_mass(motor)
         base = EngHeader(re.sub(r"[^A-Za-z0-9_.\-+]", "_", firing_stem(fp)) or "motor", dia, glen, "0", mp, mp,
@@ -121,11 +141,19 @@ def export_eng(
     pt, pf = eng_curve(t, f, max_points=max_points)
     trace_I = trapezoid(np.clip(np.asarray(f, float), 0, None), t)
     written_I = trapezoid(np.concatenate(([0.0], pf)), np.concatenate(([0.0], pt)))
+    from ..diagnose.ballistics import ballistic_figures
+
+    # the figures of the curve as a simulator reads it: a thrust-only firing from (0, 0), the
+    # times on the thrust (no pressure), I_sp on the header's propellant mass; on the header and
+    # points as written (to the format's precision), as a reader of the file gets them
+    wh, wt, wf = parse_eng(format_eng(header, pt, pf), str(outp))
+    figures = ballistic_figures(wt, None, wf, propellant_mass_kg=wh.propellant_mass_kg, thrust_source=src)
     comments = (f"{header.name}: thrust curve written by srbfdp export from {fp.name} ({src} thrust)",
                 f"{pt.size} points; total impulse {written_I:.1f} N s; peak {pf.max():.1f} N",
+                _figures_line(figures),
                 *(notes if src != "eng" else ()))
     text = format_eng(header, pt, pf, comments)
     write_file_atomically(outp, lambda tmp: tmp.write_text(text, encoding="utf-8"), force=force,
                           command="export", what="--eng")
     return ExportRun(out=outp, header=header, time=pt, thrust=pf, source=src, impulse_trace_Ns=trace_I,
-                     impulse_written_Ns=written_I, notes=tuple(notes))
+                     impulse_written_Ns=written_I, notes=tuple(notes), ballistics=figures)

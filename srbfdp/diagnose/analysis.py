@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import FiringFileError, OptionError
 from ..model.trace import trace_state
 from ..motor import FaultSite, Motor
-from ..numerics.sampling import decimate, savgol_smooth, uniform_step
+from ..numerics.sampling import block_means, decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
 from . import calibration as cal
@@ -145,7 +145,7 @@ def analyze_firing(
         cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
         det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
-        ev = _evidence(t, rec, motor, block, level_sigma, 1.0)
+        ev = _evidence(t, rec, motor, block, level_sigma, 1.0, learned=baseline is not None)
         return web_ref, level_sigma, rec, cal_sigma, det, ev
 
     web_ref, level_sigma, rec, cal_sigma, det, ev = reconstruct_and_detect(calib)
@@ -176,15 +176,19 @@ def analyze_firing(
                                  delta=options.delta, threshold=options.threshold)
     # the decision is the breach evidence (a change point against a smooth unknown baseline); the
     # CUSUM stays as the alarm a sequential monitor would have raised
-    ev_neg = _evidence(t, rec, motor, block, level_sigma, -1.0)
+    ev_neg = _evidence(t, rec, motor, block, level_sigma, -1.0, learned=baseline is not None)
     # a throat or burning-area change that is smooth enough for the baseline to take may still be
     # seen by the CUSUM; it raises an anomaly for the fault mode (which needs the load cell to name
     # a nozzle anomaly), never a breach by itself
     anomaly = _found(ev) or _found(ev_neg) or det.detected or det_neg.detected
-    sign = 1.0 if det.detected else -1.0 if det_neg.detected else 1.0 if _found(ev) else -1.0 if _found(ev_neg) else 1.0
+    if _found(ev) and _found(ev_neg):
+        sign = 1.0 if ev[1].log_bayes_factor >= ev_neg[1].log_bayes_factor else -1.0
+    else:
+        sign = 1.0 if _found(ev) else -1.0 if _found(ev_neg) else 1.0 if det.detected else -1.0 if det_neg.detected else 1.0
     if _found(ev):
         ev = (ev[0], _onset_estimate(ev[1], det))
     breach_found = _breach(ev, det)
+    both = _both_ways(ev, ev_neg)
     on = (ev[1].onset_s if _found(ev) else ev_neg[1].onset_s if _found(ev_neg)
           else det.onset_s if det.detected else det_neg.onset_s)
 
@@ -204,6 +208,12 @@ def analyze_firing(
         block_s=block, sites=motor.fault_sites, throat_area0=s_t0, excess_sign=sign,
         exponent=motor.propellant.burn_rate.exponent(p), pressure_channel=firing.columns.get("pressure"),
     )
+    if fm.mode == "burn_area_anomaly" and not _found(ev_neg):
+        # more gas than f(R), but only as smoothly as the design's burning-area uncertainty allows
+        p_o = ev_neg[1].probability if ev_neg is not None else 0.0
+        fm = faultmode.FaultModeResult(
+            "nominal", f"the flow exceeds the design curve only as smoothly as the design's burning-area uncertainty "
+                       f"allows (probability of a change point {p_o:.2g})", chi2=fm.chi2)
     if fm.mode in ("case_breach", "undetermined") and not breach_found:
         # the CUSUM alarmed on an excess the smooth baseline explains: no breach, and no other mode
         p_b = ev[1].probability if ev is not None else 0.0
@@ -225,13 +235,33 @@ def analyze_firing(
         first = breach_found
         det2 = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                   delta=options.delta, threshold=options.threshold)
-        ev2 = _evidence(t, rec, motor, block, level_sigma, 1.0, extra_shape=evidence.SHAPE_FLOOR)
+        ev2 = _evidence(t, rec, motor, block, level_sigma, 1.0, extra_shape=evidence.SHAPE_FLOOR, learned=baseline is not None)
         if ev2 is not None:
             ev = ev2
         detected = first and _breach(ev, det2)
         notes.append("nozzle anomaly: the hole area is read against the thrust-derived throat")
     if fm.mode == "undetermined" and len(motor.fault_sites) > 1:
         notes.append("several fault sites and no thrust: the breached site cannot be told")
+    if ev is not None:
+        # the hole read against the baseline the evidence learned: conditioned on the blocks surely
+        # before the breach (below the onset interval) when there is one, on all blocks otherwise
+        tb, xb, wb, kw = ev[0]
+        kw = dict(kw, noise_sigma=ev[1].noise_sigma, shape_scale=ev[1].shape_scale, length_scale=ev[1].length_scale)
+        rec0 = rec
+        clean_until = ev[1].onset_interval_s[0] if detected and ev[1].onset_interval_s else None
+        reading = evidence.read_hole(t, rec0, motor, tb, xb, wb, kw, clean_until)
+        rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
+    if detected and both:
+        after = rec.active & (t >= ev[1].onset_s)
+        closes = _hole_closes(t, rec, after, block)
+        if closes:
+            detected = False
+            notes.append(f"the flow departs from the design curve decisively both up and down ({both}) and the hole read "
+                         f"falls back ({closes}): a hole does not close, so it is not read as a breach")
+            fm = faultmode.FaultModeResult("nominal", "the excess over the nominal throat rises and falls back: not a hole "
+                                           "(a hole does not close)", chi2=fm.chi2)
+            reading = evidence.read_hole(t, rec0, motor, tb, xb, wb, kw, None)
+            rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
     if detected:
         after = rec.active & (t >= ev[1].onset_s)
         if not (after.any() and np.max(rec.hole_area[after]) > options.delta * s_t0):
@@ -241,6 +271,8 @@ def analyze_firing(
                          "throat (the smallest breach of interest): not reported as a breach")
             fm = faultmode.FaultModeResult("nominal", "no breach of interest: the change point reads as a hole below "
                                            f"{options.delta:.0%} of the throat", chi2=fm.chi2)
+            reading = evidence.read_hole(t, rec0, motor, tb, xb, wb, kw, None)
+            rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
     hole = np.where(rec.active | (t > t[rec.active][-1] if rec.active.any() else False), rec.hole_area, 0.0)
     if rec.active.any():  # nothing is read before the chamber settled
         before = t < t[rec.active][0]
@@ -296,9 +328,10 @@ def analyze_firing(
     )
 
 
-def _evidence(t, rec, motor: Motor, block: float, level_sigma: float, sign: float, extra_shape: float = 0.0):
+def _evidence(t, rec, motor: Motor, block: float, level_sigma: float, sign: float, extra_shape: float = 0.0,
+              learned: bool = False):
     """((tb, xb, wb, kwargs), Evidence) of :mod:`.evidence` for ``sign`` * the hole, or None (too few blocks)."""
-    inputs = evidence.block_inputs(t, rec, motor, block, level_sigma, sign, extra_shape)
+    inputs = evidence.block_inputs(t, rec, motor, block, level_sigma, sign, extra_shape, learned)
     tb, xb, wb, kw = inputs
     ev = evidence.breach_evidence(tb, xb, wb, **kw)
     return None if ev is None else (inputs, ev)
@@ -306,18 +339,31 @@ def _evidence(t, rec, motor: Motor, block: float, level_sigma: float, sign: floa
 
 def _onset_estimate(ev: evidence.Evidence, det) -> evidence.Evidence:
     """The onset point estimate: the CUSUM's change point (Page 1954, refined by its regression) when it
-    alarmed, else the evidence's posterior median.
+    lies inside the evidence's 5-95 % interval, else the evidence's posterior median.
 
     The posterior median of a hole that grows smoothly from a small size is pulled early (an early
     onset with slow growth fits nearly as well); the CUSUM dates the change where the excess took
-    off. The reported interval is widened to hold the point estimate.
+    off, which the interval vouches for.
     """
     iv = ev.onset_interval_s
-    if det.detected and det.onset_s is not None and iv is not None:
-        # the interval is widened to hold the point estimate it is reported with
-        lo, hi = min(iv[0], float(det.onset_s)), max(iv[1], float(det.onset_s))
-        return replace(ev, onset_s=float(det.onset_s), onset_interval_s=(lo, hi))
+    if det.detected and det.onset_s is not None and iv is not None and iv[0] <= det.onset_s <= iv[1]:
+        return replace(ev, onset_s=float(det.onset_s))
     return ev
+
+
+def _hole_closes(t, rec, after, block_s: float) -> str | None:
+    """Why the hole read after the onset is not a hole that stays open, or None: its block means
+    fall, after their largest, below half of it (a hole's area does not shrink)."""
+    if after.sum() < 3:
+        return None
+    _, h = block_means(t, rec.hole_area, after, block_s)
+    if h.size < 3:
+        return None
+    i = int(np.argmax(h))
+    low = float(np.min(h[i:]))
+    if h[i] > 0 and low < 0.5 * h[i]:
+        return f"largest {h[i] * 1e6:.3g} mm2, then {low * 1e6:.3g} mm2"
+    return None
 
 
 def _breach(ev, det) -> bool:
@@ -327,6 +373,19 @@ def _breach(ev, det) -> bool:
         return False
     p_b = ev[1].probability
     return (det.detected and p_b >= evidence.DECISION) or p_b >= evidence.DECISIVE
+
+
+def _both_ways(ev, ev_neg) -> str | None:
+    """When the excess over the nominal throat changes decisively both up and down (both evidences at
+    P >= DECISIVE), where and how sure; else None. A hole only opens; a grain or a sensor departing
+    from the design can rise and fall back (the analysis then asks whether the hole read closes)."""
+    if not (_found(ev) and _found(ev_neg)):
+        return None
+    up, down = ev[1], ev_neg[1]
+    if min(up.probability, down.probability) < evidence.DECISIVE:
+        return None
+    return (f"{up.onset_s:.3g} s up, {down.onset_s:.3g} s down (probabilities {up.probability:.3g}, "
+            f"{down.probability:.3g})")
 
 
 def _found(ev) -> bool:

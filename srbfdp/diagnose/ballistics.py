@@ -33,19 +33,19 @@ rules for the class letter):
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..numerics.sampling import trapezoid, window_integral
+from ..numerics.tangent_bisector import REFERENCE_FRACTION, action_bounds, tangent_bisector
 
 __all__ = ["G0", "Ballistics", "ballistic_figures", "format_ballistics", "motor_class", "propellant_mass",
-           "tangent_bisector_burnout", "analysis_ballistics"]
+           "burned_propellant_mass", "grain_cylinders",            "tangent_bisector_burnout", "analysis_ballistics"]
 
 #: Standard gravity [m/s^2] (for I_sp = I / (m g0)).
 G0 = 9.80665
-#: Reference level of the time definitions, a fraction of the peak pressure [-].
-REFERENCE_FRACTION = 0.10
 #: Upper bound of class A [N s]; class k (A = 0) spans (2.5 * 2^(k-1), 2.5 * 2^k].
 CLASS_A_UPPER = 2.5
 _LETTERS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
@@ -111,119 +111,21 @@ def motor_class(impulse_Ns: float | None) -> tuple[str | None, float | None]:
 
 
 def _crossings(t: np.ndarray, x: np.ndarray, level: float) -> tuple[float | None, float | None]:
-    """First upward and last downward time ``x`` is at ``level`` (linear between samples)."""
-    above = x >= level
-    if not above.any():
+    """First upward and last downward time ``x`` is at ``level`` [s] (linear between samples;
+    :func:`srbfdp.numerics.tangent_bisector.action_bounds` at ``level / max(x)``)."""
+    peak = float(np.max(x)) if x.size else 0.0
+    if not peak > 0 or not np.any(x >= level):
         return None, None
-    i0 = int(np.argmax(above))
-    if i0 == 0:
-        t_on = float(t[0])
-    else:
-        t_on = float(np.interp(level, [x[i0 - 1], x[i0]], [t[i0 - 1], t[i0]]))
-    i1 = int(x.size - 1 - np.argmax(above[::-1]))
-    if i1 == x.size - 1:
-        t_off = float(t[-1])
-    else:
-        # x[i1] >= level > x[i1 + 1]: interpolate on the decreasing segment
-        t_off = float(np.interp(level, [x[i1 + 1], x[i1]], [t[i1 + 1], t[i1]]))
-    return t_on, t_off
-
-
-def _line_fit(t: np.ndarray, x: np.ndarray) -> tuple[float, float] | None:
-    """Least-squares line x = m t + c, or None with fewer than 2 distinct points."""
-    if t.size < 2 or np.ptp(t) <= 0:
-        return None
-    m, c = np.polyfit(t, x, 1)
-    return float(m), float(c)
-
-
-def _smooth(x: np.ndarray, n: int) -> np.ndarray:
-    """Centred moving average over ``n`` samples (fewer at the ends)."""
-    if n < 2:
-        return x
-    c = np.concatenate(([0.0], np.cumsum(x)))  # O(N) whatever the window
-    i = np.arange(x.size)
-    lo = np.clip(i - n // 2, 0, x.size)
-    hi = np.clip(i - n // 2 + n, 0, x.size)
-    return (c[hi] - c[lo]) / (hi - lo)
-
-
-def _runs_end(mask: np.ndarray, i: int) -> tuple[int, int]:
-    """The first and last index of the run of True in ``mask`` that holds index ``i``."""
-    off = np.flatnonzero(~mask)
-    before = off[off < i]
-    after = off[off > i]
-    return (int(before[-1]) + 1 if before.size else 0), (int(after[0]) - 1 if after.size else mask.size - 1)
+    return action_bounds(t, x, level / peak)
 
 
 def tangent_bisector_burnout(t, p, t_on: float, t_off: float) -> float | None:
-    """Web burnout time by the tangent-bisector method [s].
-
-    On the trace between the action-time bounds ``[t_on, t_off]``, with time scaled by the
-    action time and pressure by the peak (so the angle does not depend on the units), and the
-    trace smoothed over 1 % of its samples for the slopes only:
-
-    1. the *tail-off* is the steepest descent after the peak: the run of samples around the
-       steepest point whose slope is at least half the steepest; the **tail tangent** is the
-       least-squares line through it;
-    2. the **steady tangent** is the least-squares line through the trace over the 10 % of the
-       action time before the tail-off starts (the end of the burn, whatever its level: a
-       boost-sustain or a regressive trace has its tangent where the web runs out);
-    3. the two lines meet at a corner; the bisector of the angle they form there (between the
-       steady line pointing back in time and the tail line pointing forward) meets the trace
-       at web burnout (the crossing nearest the corner).
-
-    None when there are fewer than 6 samples, no descent after the peak, fewer than 2 samples
-    in either fit, parallel lines, or no crossing.
-    """
-    t = np.asarray(t, np.float64)
-    p = np.asarray(p, np.float64)
-    sel = (t >= t_on) & (t <= t_off) & np.isfinite(p)
-    tt, pp = t[sel], p[sel]
-    if tt.size < 6 or np.ptp(tt) <= 0:
-        return None
-    ts = t_off - t_on
-    ps = max(float(np.max(pp)), 1e-12)
-    u, v = (tt - t_on) / ts, pp / ps
-    vs = _smooth(v, max(1, int(round(0.01 * tt.size))))
-    slope = np.gradient(vs, u)
-    i_max = int(np.argmax(vs))
-    if i_max >= tt.size - 2:
-        return None
-    i_steep = i_max + int(np.argmin(slope[i_max:]))
-    steepest = float(slope[i_steep])
-    if not steepest < 0:
-        return None
-    a, b = _runs_end(slope <= 0.5 * steepest, i_steep)
-    knee = u[a]
-    steady = (u >= knee - 0.10) & (u <= knee)
-    steady[:i_max] = False  # not the rise
-    if steady.sum() < 2 or b - a + 1 < 2:
-        return None
-    f1 = _line_fit(u[steady], v[steady])
-    f2 = _line_fit(u[a : b + 1], v[a : b + 1])
-    if f1 is None or f2 is None:
-        return None
-    (m1, c1), (m2, c2) = f1, f2
-    if abs(m1 - m2) < 1e-9:
-        return None
-    ux = (c2 - c1) / (m1 - m2)  # the corner
-    vx = m1 * ux + c1
-    d1 = np.array([-1.0, -m1]) / math.hypot(1.0, m1)  # back along the steady tangent
-    d2 = np.array([1.0, m2]) / math.hypot(1.0, m2)  # forward along the tail tangent
-    bis = d1 + d2
-    if np.linalg.norm(bis) < 1e-12:
-        return None
-    du, dv = u - ux, v - vx
-    dist = du * bis[1] - dv * bis[0]  # signed distance from the bisector line (times |bis|)
-    along = du * bis[0] + dv * bis[1]  # position along the bisector from the corner
-    after = np.arange(tt.size - 1) >= i_max  # the trace from its peak on (not the rise)
-    cross = np.flatnonzero((dist[:-1] * dist[1:] <= 0) & (dist[:-1] != dist[1:]) & after)
-    if cross.size == 0:
-        return None
-    j = int(cross[np.argmin(np.abs(along[cross]) + np.abs(along[cross + 1]))])
-    w = dist[j] / (dist[j] - dist[j + 1])
-    return float(tt[j] + w * (tt[j + 1] - tt[j]))
+    """Web burnout time by the tangent-bisector method [s]: the plateau tangent and the tail-off
+    tangent meet at a corner, the bisector of their angle meets the trace at web burnout
+    (:func:`srbfdp.numerics.tangent_bisector.tangent_bisector`, the one implementation, also used
+    by the burn-rate characterisation). None when the trace gives no construction."""
+    b = tangent_bisector(t, p, t_on, t_off)
+    return None if b is None else b.burnout_s
 
 
 def ballistic_figures(
@@ -241,45 +143,60 @@ def ballistic_figures(
     Parameters
     ----------
     time : array [s]
-    pressure : array [Pa], absolute; ``ambient`` [Pa] is subtracted for the 10 % level (give the
-        ambient pressure of an absolute trace, 0 for a trace that is already gauge).
+    pressure : array [Pa] or None; absolute, ``ambient`` [Pa] is subtracted for the 10 % level
+        (give the ambient pressure of an absolute trace, 0 for a trace that is already gauge).
+        None for a thrust-only firing (a RASP ``.eng`` curve): the time definitions are then
+        taken on the thrust trace and the pressure figures, c* and C_F are None.
     thrust : array [N] or None
     throat_area_m2 : A_t [m^2] for c* and C_F (the initial throat of the design).
     propellant_mass_kg : m_p [kg] for c* and I_sp.
     """
     t = np.asarray(time, np.float64)
-    p = np.asarray(pressure, np.float64) - float(ambient)
+    thrust_only = pressure is None
+    if thrust_only and thrust is None:
+        raise ValueError("ballistic_figures needs a pressure or a thrust trace")
+    p = None if thrust_only else np.asarray(pressure, np.float64) - float(ambient)
     notes: list[str] = []
     f = None if thrust is None else np.asarray(thrust, np.float64)
     src = thrust_source or ("measured" if f is not None else "none")
-    ok = np.isfinite(t) & np.isfinite(p)
+    ok = np.isfinite(t)
+    if p is not None:
+        ok &= np.isfinite(p)
     if f is not None:
         ok &= np.isfinite(f)
-    t, p = t[ok], p[ok]
+    t = t[ok]
+    p = None if p is None else p[ok]
     f = None if f is None else f[ok]
     if t.size < 2:
         return Ballistics(*([None] * 20), thrust_source=src, notes=("fewer than 2 samples",))
-    pmax = float(np.max(p))  # gauge: the 10 % level is of the rise above ambient
-    t_on = t_off = None
-    if pmax > 0:
-        t_on, t_off = _crossings(t, p, REFERENCE_FRACTION * pmax)
     if f is not None and not np.any(f != 0):
         notes.append("the thrust channel reads exactly 0 throughout: no load cell; no impulse")
         f = None
         src = "none"
+    # the time definitions: on the gauge pressure (its 10 % level is of the rise above ambient),
+    # on the thrust for a thrust-only firing
+    x = p if p is not None else f
+    if x is None:
+        return Ballistics(*([None] * 20), thrust_source=src, notes=tuple(notes))
+    if thrust_only:
+        notes.append("thrust only (no chamber pressure): the times are those of the thrust trace (10 % of "
+                     "its peak, the tangent bisector on it); no pressure figures, c* or C_F")
+    t_on, t_off = action_bounds(t, x, REFERENCE_FRACTION)
     action = None if t_on is None else t_off - t_on
     delay = None if t_on is None else t_on - float(t[0])
     web = None
     if t_on is not None and action and action > 0:
-        web = tangent_bisector_burnout(t, p, t_on, t_off)
+        web = tangent_bisector_burnout(t, x, t_on, t_off)
     burn = None if web is None else web - t_on
     if web is None and t_on is not None:
         notes.append("no clear tail-off for the tangent-bisector burnout: burn time not given")
-    p_int = a_p = None
-    pa = p + float(ambient)  # the absolute chamber pressure drives the flow (m_dot = p A_t / c*)
-    if action and action > 0:
-        p_int = window_integral(t, pa, t_on, t_off)
-        a_p = p_int / action
+    p_int = a_p = p_max = None
+    if p is not None:
+        pa = p + float(ambient)  # the absolute chamber pressure drives the flow (m_dot = p A_t / c*)
+        p_max = float(np.max(pa))
+        if action and action > 0:
+            p_int = window_integral(t, pa, t_on, t_off)
+            a_p = p_int / action
     I = I_a = F_avg = F_max = None
     if f is not None:
         I = trapezoid(f, t)
@@ -300,16 +217,61 @@ def ballistic_figures(
     return Ballistics(
         ignition_delay_s=delay, action_time_s=action, burn_time_s=burn, action_start_s=t_on,
         action_end_s=t_off, web_burnout_s=web, total_impulse_Ns=I, action_impulse_Ns=I_a,
-        average_pressure_Pa=a_p, max_pressure_Pa=pmax + float(ambient), average_thrust_N=F_avg, max_thrust_N=F_max,
+        average_pressure_Pa=a_p, max_pressure_Pa=p_max, average_thrust_N=F_avg, max_thrust_N=F_max,
         pressure_integral_Pa_s=p_int, delivered_cstar_m_s=cstar, delivered_cf=cf, delivered_isp_s=isp,
-        propellant_mass_kg=mp, throat_area_m2=At, motor_class=letter, class_percent=pct,
-        thrust_source=src, notes=tuple(notes),
+        propellant_mass_kg=mp, throat_area_m2=At if p is not None else None, motor_class=letter,
+        class_percent=pct, thrust_source=src, notes=tuple(notes),
     )
 
 
-def propellant_mass(motor) -> float:
-    """Propellant mass of a design [kg]: burned volume from R = 0 to burnout times density."""
+#: One grain of an openMotor design's description (:mod:`srbfdp.io.ric`): its outer diameter
+#: and length, "BATES D 127.4 mm core 43.7 mm L 209.6 mm".
+_RIC_GRAIN = re.compile(r"\bD ([\d.]+) mm\b.*?\bL ([\d.]+) mm\b")
+#: A YAML geometry's description (:mod:`srbfdp.io.design`): "2 x BATES, D 45.7 mm, core 12.7 mm, L 77.5 mm".
+_YAML_GRAIN = re.compile(r"^(\d+) x .*?D ([\d.]+) mm.*?L ([\d.]+) mm")
+
+
+def burned_propellant_mass(motor) -> float:
+    """Propellant mass the design burns [kg]: the volume burned from R = 0 to burnout (the
+    design curve, ``Grain.propellant_volume``) times the density."""
     return float(motor.grain.propellant_volume * motor.propellant.density)
+
+
+def grain_cylinders(motor) -> list[tuple[float, float]] | None:
+    """Outer diameter and length [m] of each grain of a design read from an openMotor ``.ric``
+    (its description lists them to 0.1 mm, :mod:`srbfdp.io.ric`), or of a YAML geometry's
+    ``N x TYPE, D .. mm, ..., L .. mm`` (N equal grains); None when the description gives neither."""
+    desc = motor.grain.description or ""
+    if desc.startswith("openMotor,"):
+        found = [_RIC_GRAIN.search(g) for g in desc.split(":", 1)[-1].split(";")]
+        if not found or not all(found):
+            return None
+        return [(float(m.group(1)) * 1e-3, float(m.group(2)) * 1e-3) for m in found]
+    m = _YAML_GRAIN.match(desc)
+    if m is None:
+        return None
+    return [(float(m.group(2)) * 1e-3, float(m.group(3)) * 1e-3)] * int(m.group(1))
+
+
+def propellant_mass(motor) -> float:
+    """Loaded propellant mass of a design [kg], for the delivered c* and I_sp.
+
+    For a grain read from an openMotor ``.ric`` (its description lists every grain's outer
+    diameter D_i and length L_i, :func:`grain_cylinders`; openMotor puts no free volume beside
+    the ports), the grains' cylinders less the free volume at ignition:
+    ``m_p = rho_p (sum pi D_i^2 L_i / 4 - V0)``, openMotor's ``propMass``. It holds the sliver a
+    finocyl's contour leaves unburned (model Eq. 39; 1.5 % of n2950's grain), which the design
+    curve does not burn. For any other design (a YAML V0 may hold free volume beyond the ports)
+    the loaded mass is the mass the design burns (:func:`burned_propellant_mass`).
+    """
+    burned = burned_propellant_mass(motor)
+    cyl = grain_cylinders(motor) if (motor.grain.description or "").startswith("openMotor,") else None
+    if not cyl:
+        return burned
+    loaded = (sum(math.pi / 4.0 * d * d * L for d, L in cyl) - motor.grain.initial_free_volume) * motor.propellant.density
+    # the description rounds D and L to 0.1 mm (< 0.2 % of the mass): within that the two are one
+    # number (a BATES burns all of its grain), and the design's own burned mass is exact
+    return float(loaded) if loaded > burned * (1.0 + 2e-3) else burned
 
 
 def analysis_ballistics(result, motor=None) -> dict:
@@ -339,7 +301,7 @@ def analysis_ballistics(result, motor=None) -> dict:
     amb = result.inputs.get("ambient_pressure_Pa", 101325.0)
     if motor is not None:
         At = motor.nozzle.throat_area
-        mp = mp or propellant_mass(motor)
+        mp = mp or propellant_mass(motor)  # the loaded mass
         amb = motor.ambient_pressure
     b = ballistic_figures(fir.time, fir.pressure, meas, throat_area_m2=At, propellant_mass_kg=mp,
                           ambient=amb, thrust_source=src)

@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import make_smoothing_spline
 
 from ..motor import Baseline, Motor
 from ..numerics.sampling import block_means, uniform_step
@@ -57,6 +56,8 @@ class SisterFit:
 
 def sister_ratio(firing: Firing, motor: Motor, method: str = "dynamic") -> SisterFit:
     """Block means of s_et/s_t against the web for one nominal firing, and their spline fit."""
+    from scipy.interpolate import make_smoothing_spline  # here: analyze does not fit a baseline
+
     t, p = firing.time, firing.pressure
     window = rc.find_burn_window(t, p, motor.ambient_pressure)
     f_a, _ = web_burn_rate_scale(t, p, motor, window)
@@ -112,6 +113,8 @@ def learn_baseline(firings: list[Firing], motor: Motor, *, method: str = "dynami
     sources : list of str, optional
         How to name the firings in the baseline (e.g. with their content hashes).
     """
+    from scipy.interpolate import make_smoothing_spline
+
     fits = [sister_ratio(f, motor, method) for f in firings]
     lo = max(f.web_range[0] for f in fits)
     hi = min(f.web_range[1] for f in fits)

@@ -11,7 +11,8 @@ miss real motors by more. Two corrections are made, both recorded in ``summary.j
   ``--calibrate-until`` (default: the first 15 % of the burn after the ignition transient), or
   the whole burn of a nominal firing of the same motor (``--calibrate-on``).
 - with thrust, the **thrust scale** k_F, the nominal ratio of the thrust-derived throat
-  F/(eta C_F p) to the law's throat over the same window (eta s_t is what thrust gives).
+  F/(C_F,eff p) to the law's throat over the same window (C_F,eff = eta C_F, or openMotor's
+  C_F,adj for a ``.ric`` design, Eq. 37).
 """
 
 from __future__ import annotations
@@ -67,26 +68,28 @@ def web_burn_rate_scale(t, p, motor: Motor, window: rc.BurnWindow) -> tuple[floa
 
 
 def thrust_throat(t, p, thrust, motor: Motor, s_et=None, axial_sign: float = 0.0):
-    """Nozzle throat read from the load cell [m2]: s_t = (F/p - sign C_Fh s_et)/(eta C_F - sign C_Fh).
+    """Nozzle throat read from the load cell [m2]: s_t = (F/p - sign C_Fh s_et)/(C_F,eff - sign C_Fh).
 
-    From F = eta C_F p s_t + sign C_Fh p (s_et - s_t) (docs/model.md, 'When thrust is measured'):
-    the axial part of a sonic hole jet (C_Fh = C_F at eps = 1) is taken off when the
-    hypothesis is a forward (sign -1) or aft (+1) jet. C_F depends on eps = A_e/s_t, so two
-    fixed-point passes are made (C_F changes by < 0.1 % per % of throat).
+    From F = C_F,eff p s_t + sign C_Fh p (s_et - s_t) (docs/model.md, 'When thrust is measured'),
+    C_F,eff the delivered thrust coefficient of the design's nozzle (eta C_F, or openMotor's
+    C_F,adj of Eq. 37 for a ``.ric`` design: :func:`srbfdp.physics.nozzle_losses.delivered_thrust_coefficient`,
+    the one the forward model's thrust uses): the axial part of a sonic hole jet (C_Fh = C_F at
+    eps = 1) is taken off when the hypothesis is a forward (sign -1) or aft (+1) jet. C_F,eff
+    depends on s_t (eps = A_e/s_t, and the throat-length factor on D_t), so three fixed-point
+    passes are made (C_F changes by < 0.1 % per % of throat).
     """
     from ..physics import gas
+    from ..physics.nozzle_losses import delivered_thrust_coefficient
 
     pr = motor.propellant
     p = np.maximum(np.asarray(p, dtype=float), 1.0)
     F = np.asarray(thrust, dtype=float)
-    eta = motor.nozzle.efficiency
     cf_h = gas.thrust_coefficient(pr.gamma, np.ones_like(p), p, motor.ambient_pressure)
     s_t = np.full_like(p, motor.nozzle.throat_area)
     s_et = np.zeros_like(p) if s_et is None else np.asarray(s_et, dtype=float)
     for _ in range(3):
-        eps = np.maximum(motor.nozzle.exit_area / np.maximum(s_t, 1e-12), 1.0)
-        cf = gas.thrust_coefficient(pr.gamma, eps, p, motor.ambient_pressure)
-        s_t = (F / p - axial_sign * cf_h * s_et) / (eta * cf - axial_sign * cf_h)
+        cf = delivered_thrust_coefficient(motor.nozzle, pr.gamma, p, np.maximum(s_t, 1e-12), motor.ambient_pressure)
+        s_t = (F / p - axial_sign * cf_h * s_et) / (cf - axial_sign * cf_h)
     return s_t
 
 

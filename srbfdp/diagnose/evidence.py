@@ -8,10 +8,12 @@ x = s_h / s_t0 (docs/model.md, *Breach evidence*), on block means x_b at times t
 fractions w_b = R_b / web:
 
     H0:  x_b = f(w_b) + e_b
-    H1:  x_b = f(w_b) + [t_b >= t_c] (a0 + a1 tau_b + a2 tau_b^2) + e_b,   tau_b = (t_b - t_c) / (t_B - t_c)
+    H1:  x_b = f(w_b) + [t_b >= t_c] (a_0 + sum_k a_k phi_k(tau_b)) + e_b,
+         tau_b = (t_b - t_c) / (t_B - t_c)
 
-with e_b ~ N(0, sigma^2) the block noise, t_B the last block [s] (so a0 + a1 + a2 is the hole at
-the end of the analysed burn whatever the onset), the hole coefficients a ~ N(0, s_h^2 I)
+with e_b ~ N(0, sigma^2) the block noise, t_B the last block [s], phi_k the growth columns of one
+hole family (``HOLE_FAMILIES``: tau, tau^2, tau^3, or the hinges max(tau - k, 0) at k = 0, 0.1, ...,
+0.9, a slope that may change at tenths of the time left; H1 averages over both), the hole coefficients a ~ N(0, s_h^2 I)
 (``HOLE_SCALE``, a fraction of the throat) and the baseline f a Gaussian process (Rasmussen &
 Williams 2006, Ch. 2):
 
@@ -26,29 +28,31 @@ Williams 2006, Ch. 2):
 
 Both hypotheses are linear-Gaussian, so for each onset candidate c the Bayes factor is closed
 form (matrix determinant lemma and Woodbury identity, with C0 the H0 covariance and Phi_c the
-three hole columns):
+hole columns of candidate c, one (family, onset) pair):
 
     log B_c = -1/2 log det(I + S Phi_c^T C0^-1 Phi_c) + 1/2 b_c^T (S^-1 + Phi_c^T C0^-1 Phi_c)^-1 b_c
-              + log P(h_end >= 0 | x, c) - log P(h_end >= 0),
+              + sum_q log P(h_q >= 0 | x, c) - log P(h_1 ... h_Q >= 0),
     b_c = Phi_c^T C0^-1 x,
 
-the last two terms restricting the hole to one that ends open (h_end = a0 + a1 + a2 >= 0). The
-interior of the hole is not held non-negative (a falling step can still be read as a hole that
-dips and recovers; the CUSUM confirmation guards the usual path, see the analysis).
+the last two terms restricting the hole to one that stays open: h_q, the hole at the fractions
+``CHECK_TAU`` of the time from the onset to the end (tenths; for the hinge family that is
+everywhere), all >= 0; the posterior probability of that region is approximated by the product of
+its marginals, the prior's (about 0.3 for either family) is a fixed-seed Monte Carlo estimate.
 
 With prior probability ``PRIOR_BREACH`` of a breach and its onset uniform over the candidates,
-the posterior probability of a breach is P = pi B / (1 - pi + pi B), B the mean of B_c; the
-onset's posterior is proportional to B_c (its median and 5-95 % quantiles are the onset and its
+the posterior probability of a breach is P = pi B / (1 - pi + pi B), B the mean of B_c over the
+candidates; the onset's posterior is proportional to B_c summed over the families (its median and 5-95 % quantiles are the onset and its
 interval). The posterior mean of the baseline, E[f | x] = K_f C^-1 x (mixed over H0, H1 and the
 onsets), is what the hole is read against; its posterior variance (plus the spread of the
 mixture) is the model-error part of the hole band.
 
 Computation: one Cholesky of C0 (B x B, B a few hundred blocks), one solve with all candidates'
-columns at once, then 3 x 3 algebra stacked over the candidates; no loop over samples.
+columns at once, then NCOL x NCOL algebra stacked over the candidates; no loop over samples.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,14 +64,30 @@ DECISION = 0.5
 #: Posterior probability at which the evidence alone declares a breach [-] (Bayes factor >= 891 at
 #: the prior, beyond Jeffreys' 'decisive' 100).
 DECISIVE = 0.99
-#: One-sigma of each hole coefficient a0, a1, a2, as a fraction of the throat area [-].
+#: Hole families [-]: after the onset a step, then a growth in tau (the time from the onset over the
+#: time left to the end of the analysed burn): ("power", k) the columns tau^k (a smooth, accelerating
+#: hole: a radius growing at a steady speed makes an area quadratic in time), ("hinge", k) the
+#: columns max(tau - k, 0) (a slope that may change at each knot k: growth that stalls, resumes or
+#: saturates, which a polynomial can only follow by letting the baseline take the hole). The evidence
+#: averages over the families (Bayesian model averaging).
+HOLE_FAMILIES = (("power", (1.0, 2.0, 3.0)), ("hinge", tuple(k / 10.0 for k in range(10))))
+#: Prior weights of the hole families [-]: most holes grow smoothly, so the polynomial is favoured.
+FAMILY_WEIGHTS = (0.8, 0.2)
+#: Columns of the widest family (narrower ones are padded with zero columns, which change nothing).
+NCOL = 1 + max(len(k) for _, k in HOLE_FAMILIES)
+#: One-sigma of each hole coefficient (the step, each slope change), a fraction of the throat [-].
 HOLE_SCALE = 0.3
 #: Smallest one-sigma shape uncertainty of the design's S_b(R) relative to itself [-].
 SHAPE_FLOOR = 0.05
 #: Correlation length of the design curve's shape error, as a fraction of the web [-].
 LENGTH_SCALE = 0.2
-#: Prior probability of a final hole area above zero under N(0, s^2 I) [-].
-PRIOR_REGION = 0.5
+#: Where a hole is held open (area >= 0), fractions of the time from its onset to the end of the
+#: analysed burn [-]: the knots of the hinge family and the end, so a hinge hole is open everywhere.
+CHECK_TAU = np.linspace(0.0, 1.0, 11)
+#: One-sigma of the burn-rate scale the web calibration leaves (the web position's error) [-].
+WEB_SCALE_SIGMA = 0.03
+#: (size multiplier, correlation length) pairs of the shape error the data may choose among [-].
+HYPER_GRID = ((1.0, LENGTH_SCALE), (2.0, LENGTH_SCALE), (4.0, LENGTH_SCALE), (2.0, 0.1), (4.0, 0.1), (4.0, 0.05))
 #: Onsets are not looked for in the first and last few blocks (no data to see a change) [blocks].
 EDGE_BLOCKS = 3
 
@@ -86,6 +106,8 @@ class Evidence:
     hole_given_breach: np.ndarray  # E[h | x, H1] at the blocks [-]
     noise_sigma: float  # block noise [-]
     detection_limit: dict[str, float]  # smallest detectable final hole [-], by onset web fraction
+    shape_scale: float = 1.0  # the size multiplier of the shape error the data chose [-]
+    length_scale: float = LENGTH_SCALE  # its correlation length, fraction of the web [-]
 
     def as_dict(self) -> dict:
         return {
@@ -95,6 +117,8 @@ class Evidence:
             "prior_probability": PRIOR_BREACH,
             "decision_probability": DECISION,
             "onset_interval_s": list(self.onset_interval_s) if self.onset_interval_s else None,
+            "shape_error_scale": self.shape_scale,
+            "shape_correlation_length_web": self.length_scale,
         }
 
 
@@ -103,23 +127,56 @@ def _se(w, length):
     return np.exp(-0.5 * d * d)
 
 
-def baseline_covariance(w, level_sigma: float, shape_sigma, end_sigma, end_length: float) -> np.ndarray:
+def baseline_covariance(w, level_sigma: float, shape_sigma, end_sigma, end_length: float,
+                        length: float = LENGTH_SCALE) -> np.ndarray:
     """K_f of the module docstring at block web fractions ``w`` [-]; sigmas relative to the throat [-]."""
     w = np.asarray(w, dtype=float)
     m = np.asarray(shape_sigma, dtype=float) * np.ones_like(w)
-    e = np.asarray(end_sigma, dtype=float) * np.ones_like(w)
-    K = level_sigma**2 + m[:, None] * m[None, :] * _se(w, LENGTH_SCALE)
-    if np.any(e > 0):
-        K = K + e[:, None] * e[None, :]
-    return K
+    # templates of unknown amplitude (one column each): uneven burnout, the web position's error
+    e = np.asarray(end_sigma, dtype=float)
+    e = (e * np.ones_like(w))[:, None] if e.ndim < 2 else e
+    K = level_sigma**2 + m[:, None] * m[None, :] * _se(w, length)
+    return K + e @ e.T
 
 
-def _hole_columns(tb: np.ndarray, onsets: np.ndarray, span: float) -> np.ndarray:
-    """Phi[b, c, k]: the three hole columns for every onset candidate c ([t >= t_c] tau^k)."""
+def web_template(wb, motor) -> np.ndarray:
+    """R d ln S_b / dR at web fractions ``wb`` [-], clipped to +-20 (the design curve's own)."""
+    w = motor.grain.web_thickness
+    grid = np.linspace(0.0, w, 513)
+    f = np.maximum(np.asarray(motor.grain.burn_area(grid), dtype=float), 1e-12 * np.max(motor.grain.burn_area(grid)))
+    g = grid * np.gradient(np.log(f), grid)
+    return np.clip(np.interp(np.asarray(wb) * w, grid, g), -20.0, 20.0)
+
+
+def _hole_columns(tb: np.ndarray, onsets: np.ndarray, span: float, family=HOLE_FAMILIES[0]) -> np.ndarray:
+    """Phi[b, c, k]: the hole columns of one ``family`` for every onset candidate c: the step
+    [t >= t_c] and the family's growth columns (each 1 - k or 1 at the last block), zero-padded to
+    NCOL (a zero column changes no Bayes factor)."""
+    kind, ks = family
     tau = (tb[:, None] - onsets[None, :]) / np.maximum(tb[-1] - onsets[None, :], 1e-9)
     on = tau >= 0
     tau = np.where(on, tau, 0.0)
-    return np.stack((on.astype(float), tau, tau * tau), axis=-1)
+    k = np.asarray(ks, dtype=float)
+    grow = tau[..., None] ** k if kind == "power" else np.maximum(tau[..., None] - k, 0.0)
+    pad = np.zeros(tau.shape + (NCOL - 1 - k.size,))
+    cols = np.concatenate((np.ones_like(tau)[..., None], grow, pad), axis=-1)
+    return np.where(on[..., None], cols, 0.0)
+
+
+@functools.lru_cache(maxsize=None)
+def _open_region(family) -> tuple[np.ndarray, float]:
+    """(columns at CHECK_TAU (Q, NCOL), log prior probability that the hole is >= 0 at all of them).
+
+    The prior probability under a ~ N(0, s^2 I) does not depend on s; it is a Monte Carlo estimate
+    (fixed seed, 2e5 draws: +-1 % relative for a probability of 0.1)."""
+    cols = _hole_columns(CHECK_TAU, np.array([0.0]), 1.0, family)[:, 0, :]
+    draws = np.random.default_rng(20260421).standard_normal((200_000, NCOL)) @ cols.T
+    return cols, float(np.log(np.mean(np.all(draws >= 0.0, axis=1))))
+
+
+def _candidates(tb: np.ndarray, onsets: np.ndarray, span: float) -> np.ndarray:
+    """Phi[b, c, k] for every (family, onset) candidate c, family-major (J onsets per family)."""
+    return np.concatenate([_hole_columns(tb, onsets, span, fam) for fam in HOLE_FAMILIES], axis=1)
 
 
 def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape_sigma, end_sigma,
@@ -147,44 +204,32 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     n = xb.size
     if n < 2 * EDGE_BLOCKS + 4:
         return None
-    sigma = max(float(noise_sigma), 1e-6)
-    K = baseline_covariance(wb, level_sigma, shape_sigma, end_sigma, end_length)
-    L = _chol(K, sigma)
-    # the noise the evidence uses is at least the robust scatter of the data about the H0 baseline
-    # (x - E[f | x] = sigma^2 C0^-1 x): a trace rougher than the block noise says (real grains, a
-    # sensor's wander) must not read as a change point
-    resid = sigma**2 * _cho_solve(L, xb)
-    rough = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
-    if rough > sigma:
-        sigma = rough
-        L = _chol(K, sigma)
     onsets = tb[EDGE_BLOCKS: n - EDGE_BLOCKS]
     span = max(tb[-1] - tb[0], 1e-9)
-    Phi = _hole_columns(tb, onsets, span)  # (n, J, 3)
     J = onsets.size
-    Z = _cho_solve(L, Phi.reshape(n, 3 * J)).reshape(n, J, 3)  # C0^-1 Phi
-    A = np.einsum("bjk,bjl->jkl", Phi, Z)  # Phi^T C0^-1 Phi, (J, 3, 3)
-    b = np.einsum("bjk,b->jk", Z, xb)  # Phi^T C0^-1 x, (J, 3)
-    s2 = HOLE_SCALE**2
-    Minv = A + np.eye(3) / s2
-    M = np.linalg.inv(Minv)
-    a = np.einsum("jkl,jl->jk", M, b)  # posterior hole coefficients per onset
-    _, logdet = np.linalg.slogdet(np.eye(3) + s2 * A)
-    # a hole only opens: the prior is the half of N(0, S) with a final area above zero, so the
-    # Bayes factor takes the posterior probability of that half over its prior probability (1/2)
-    end = Phi[-1]  # (J, 3): the hole columns at the last block
-    h_end = np.einsum("jk,jk->j", end, a)
-    sd_end = np.sqrt(np.maximum(np.einsum("jk,jkl,jl->j", end, M, end), 1e-300))
-    log_region = _log_ndtr(h_end / sd_end) - np.log(PRIOR_REGION)
-    log_bc = -0.5 * logdet + 0.5 * np.einsum("jk,jk->j", b, a) + log_region
-    c_max = float(np.max(log_bc))
-    wts = np.exp(log_bc - c_max)
-    log_b = c_max + float(np.log(np.mean(wts)))
-    odds = np.log(prior / (1.0 - prior)) + log_b
-    prob = float(1.0 / (1.0 + np.exp(-odds))) if odds > -700 else 0.0
+    Phi = _candidates(tb, onsets, span)  # (n, F J, NCOL), F families
+    # the mean over the candidates weighs each family by its prior weight
+    log_weight = np.repeat(np.log(len(HOLE_FAMILIES) * np.asarray(FAMILY_WEIGHTS)), J)
+    regions = [_open_region(fam) for fam in HOLE_FAMILIES]
+    opened = (np.concatenate([np.broadcast_to(c, (J,) + c.shape) for c, _ in regions]),
+              np.repeat([lp for _, lp in regions], J))
+    # empirical Bayes (type-II maximum likelihood, Rasmussen & Williams 2006, Sec. 5.4) over a small
+    # grid of the shape error's size and correlation length, scored by the marginal likelihood of
+    # the whole model (H0 and H1 mixed by the prior), so a real grain rougher than the design says
+    # widens the baseline while a hole, which H1 explains, does not
+    best = None
+    for amp, length in HYPER_GRID:
+        K = baseline_covariance(wb, level_sigma, amp * np.asarray(shape_sigma, dtype=float), end_sigma, end_length,
+                                length)
+        fit = _fit(K, max(float(noise_sigma), 1e-6), xb, Phi, prior, log_weight, opened)
+        if best is None or fit["score"] > best["score"]:
+            best = dict(fit, K=K, amp=amp, length=length)
+    K, L, sigma = best["K"], best["L"], best["sigma"]
+    Z, M, a, log_bc, log_b, prob = (best[k] for k in ("Z", "M", "a", "log_bc", "log_b", "prob"))
+    wts = np.exp(log_bc - float(np.max(log_bc)))
     wts /= wts.sum()
-    # onset posterior: median and 5-95 % of the (block-resolution) distribution
-    cdf = np.cumsum(wts)
+    # onset posterior (summed over the families): median and 5-95 % at block resolution
+    cdf = np.cumsum(wts.reshape(-1, J).sum(axis=0))
     q = lambda f: float(onsets[min(int(np.searchsorted(cdf, f)), J - 1)])  # noqa: E731
     # the onset lies somewhere inside its block: the interval reaches one block out on each side
     step = float(np.median(np.diff(tb)))
@@ -212,7 +257,47 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
         probability=prob, log_bayes_factor=log_b, onset_s=onset if prob > 0 else None,
         onset_interval_s=interval, block_time=tb, baseline=f, baseline_sd=np.sqrt(var),
         hole_given_breach=hole1, noise_sigma=sigma, detection_limit=limit,
+        shape_scale=float(best["amp"]), length_scale=float(best["length"]),
     )
+
+
+def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: float, log_weight, opened) -> dict:
+    """The closed-form evidence of the module docstring for one baseline covariance ``K``; ``log_weight``
+    the log of each candidate's prior weight relative to the uniform one; ``opened`` each candidate's
+    (columns at CHECK_TAU, log prior probability of an open hole) of :func:`_open_region`."""
+    n, J, _ = Phi.shape
+    L = _chol(K, sigma)
+    # the noise the evidence uses is at least the robust scatter of the data about the H0 baseline
+    # (x - E[f | x] = sigma^2 C0^-1 x): a trace rougher than the block noise says (real grains, a
+    # sensor's wander) must not read as a change point
+    resid = sigma**2 * _cho_solve(L, xb)
+    rough = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    if rough > sigma:
+        sigma = rough
+        L = _chol(K, sigma)
+    r0 = _cho_solve(L, xb)
+    log_p0 = -0.5 * float(xb @ r0) - float(np.sum(np.log(np.diag(L)))) - 0.5 * n * np.log(2 * np.pi)
+    Z = _cho_solve(L, Phi.reshape(n, NCOL * J)).reshape(n, J, NCOL)  # C0^-1 Phi
+    A = np.einsum("bjk,bjl->jkl", Phi, Z)  # Phi^T C0^-1 Phi
+    b = np.einsum("bjk,b->jk", Z, xb)  # Phi^T C0^-1 x
+    s2 = HOLE_SCALE**2
+    M = np.linalg.inv(A + np.eye(NCOL) / s2)
+    a = np.einsum("jkl,jl->jk", M, b)  # posterior hole coefficients per onset
+    _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
+    # a hole only opens: the prior is N(0, S) restricted to a hole >= 0 at CHECK_TAU, so the Bayes
+    # factor takes the posterior probability of that region (the product of its marginals, an
+    # approximation) over its prior probability
+    checks, log_prior_open = opened
+    h_q = np.einsum("jqk,jk->jq", checks, a)
+    sd_q = np.sqrt(np.maximum(np.einsum("jqk,jkl,jql->jq", checks, M, checks), 1e-300))
+    log_region = np.sum(_log_ndtr(h_q / sd_q), axis=1) - log_prior_open
+    log_bc = -0.5 * logdet + 0.5 * np.einsum("jk,jk->j", b, a) + log_region + log_weight
+    c_max = float(np.max(log_bc))
+    log_b = c_max + float(np.log(np.mean(np.exp(log_bc - c_max))))
+    odds = np.log(prior / (1.0 - prior)) + log_b
+    prob = float(1.0 / (1.0 + np.exp(-odds))) if odds > -700 else 0.0
+    score = log_p0 + float(np.logaddexp(np.log1p(-prior), np.log(prior) + log_b))
+    return dict(L=L, sigma=sigma, Z=Z, M=M, a=a, log_bc=log_bc, log_b=log_b, prob=prob, score=score)
 
 
 def _chol(K: np.ndarray, sigma: float) -> np.ndarray:
@@ -243,7 +328,8 @@ def _detection_limit(tb, wb, L, span: float, prior: float) -> dict[str, float]:
     q_c = phi^T C0^-1 Phi_c M_c Phi_c^T C0^-1 phi (noise averaged out); A solves it equal to the
     log odds the decision needs.
     """
-    need = np.log(DECISION / (1 - DECISION)) - np.log(prior / (1 - prior))
+    # the polynomial family's Bayes factor alone, diluted by the average over the families (conservative)
+    need = np.log(DECISION / (1 - DECISION)) - np.log(prior / (1 - prior)) - np.log(FAMILY_WEIGHTS[0])
     out: dict[str, float] = {}
     s2 = HOLE_SCALE**2
     for frac in (0.5, 0.9):
@@ -257,10 +343,10 @@ def _detection_limit(tb, wb, L, span: float, prior: float) -> dict[str, float]:
         phi = Phi[:, 1] / max(Phi[-1, 1], 1e-12)
         Z = _cho_solve(L, Phi)
         A = Phi.T @ Z
-        M = np.linalg.inv(A + np.eye(3) / s2)
+        M = np.linalg.inv(A + np.eye(NCOL) / s2)
         g = Z.T @ phi
         q = float(g @ M @ g)
-        _, logdet = np.linalg.slogdet(np.eye(3) + s2 * A)
+        _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
         out[f"onset_at_{frac:.0%}_of_web"] = float(np.sqrt(max(2.0 * need + logdet, 0.0) / max(q, 1e-300)))
     return out
 
@@ -278,12 +364,14 @@ class HoleReading:
 Z90 = 1.6448536269514722
 
 
-def block_inputs(t, rec, motor, block_s: float, level_sigma: float, sign: float = 1.0, extra_shape: float = 0.0):
+def block_inputs(t, rec, motor, block_s: float, level_sigma: float, sign: float = 1.0, extra_shape: float = 0.0,
+                 learned: bool = False):
     """Block means of sign * s_h/s_t0, web fractions and the baseline sigmas of the module docstring.
 
     ``rec`` is a :class:`srbfdp.results.Reconstruction`; ``level_sigma`` the calibrated level's
     relative one-sigma [-]; ``extra_shape`` a further relative shape error of the throat the hole is
-    read against (the load cell's, when the hole is read against the thrust-derived throat) [-]. Returns ``(tb, xb, wb, kwargs)`` for :func:`breach_evidence`, kwargs
+    read against (the load cell's, when the hole is read against the thrust-derived throat) [-];
+    ``learned`` that the reconstruction was read against a learned baseline k(R). Returns ``(tb, xb, wb, kwargs)`` for :func:`breach_evidence`, kwargs
     holding the noise [-] (robust scatter of the first differences of the block means over sqrt 2,
     so a slow trend does not inflate it), the level, the shape and web-end sigmas [-].
     """
@@ -299,8 +387,18 @@ def block_inputs(t, rec, motor, block_s: float, level_sigma: float, sign: float 
     # the design curve's error scales the nominal flow: the nozzle throat's, not s_et (which holds the hole)
     _, eb = block_means(t, np.abs(rec.nozzle_throat_area) / s_t0, active, block_s)
     noise = robust_sigma(np.diff(xb)) / np.sqrt(2.0) if xb.size > 3 else 0.0
-    shape = np.sqrt(SHAPE_FLOOR**2 + unc.burn_area_shape**2 + extra_shape**2) * eb
-    end = burnout_spread_sigma(wb * w, motor) * eb
+    if learned:
+        # a learned baseline k(R) (sister firings) already holds this grain's curve: its own spread
+        # (the reconstruction's model sigma) is the shape error left, with no floor
+        _, ms = block_means(t, np.broadcast_to(rec.model_sigma, t.shape), active, block_s)
+        shape = np.sqrt(ms**2 + extra_shape**2) * eb
+        end = np.zeros_like(eb)
+    else:
+        shape = np.sqrt(SHAPE_FLOOR**2 + unc.burn_area_shape**2 + extra_shape**2) * eb
+        end = sign * burnout_spread_sigma(wb * w, motor, signed=True) * eb
+    # the web the trace integrates is uncertain by a burn-rate scale delta: the design curve is read
+    # at R (1 + delta), an excess of -delta R d ln f / dR where f changes steeply (fin burnout)
+    end = np.column_stack((end, WEB_SCALE_SIGMA * web_template(wb, motor) * eb))
     level = float(np.hypot(level_sigma, 2.0 * unc.throat_radius))
     return tb, xb, wb, dict(noise_sigma=noise, level_sigma=level, shape_sigma=shape, end_sigma=end,
                             end_length=max(unc.web_spread, 0.02))
@@ -318,7 +416,8 @@ def read_hole(t, rec, motor, tb, xb, wb, kw: dict, onset_s: float | None) -> Hol
     from scipy.linalg import cho_factor, cho_solve
 
     s_t0 = motor.nozzle.throat_area
-    K = baseline_covariance(wb, kw["level_sigma"], kw["shape_sigma"], kw["end_sigma"], kw["end_length"])
+    K = baseline_covariance(wb, kw["level_sigma"], kw.get("shape_scale", 1.0) * np.asarray(kw["shape_sigma"]),
+                            kw["end_sigma"], kw["end_length"], kw.get("length_scale", LENGTH_SCALE))
     sig2 = max(kw["noise_sigma"], 1e-6) ** 2
     use = tb < onset_s if onset_s is not None else np.ones(tb.size, dtype=bool)
     if use.sum() < 2:

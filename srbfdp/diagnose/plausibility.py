@@ -10,7 +10,7 @@ where the difference is large but not impossible.
 | check | compares | note beyond | error beyond |
 |---|---|---|---|
 | pressure level | measured peak / the design's quasi-steady peak | 5x | 30x |
-| thrust level | measured F / eta C_F p A_t at the measured p (a live load cell) | 3x | 30x |
+| thrust level | measured F / C_F,eff p A_t at the measured p (a live load cell; eta C_F, Eq. 37 for a .ric) | 3x | 30x |
 | time scale | web burned at the measured p over the burn / the design's web | 30x (unit stated) | 30x (no unit) |
 | gaps | the longest missing stretch inside the burn / the burn | 5 % (or 10 tau0) | 25 % |
 """
@@ -172,7 +172,7 @@ def _pressure_level(firing: Firing, motor: Motor, peak: float, notes: list[str])
 
 
 def _thrust_level(firing: Firing, motor: Motor, window, notes: list[str]) -> None:
-    from ..physics.gas import thrust_coefficient
+    from ..physics.nozzle_losses import delivered_thrust_coefficient
 
     t, p, F = firing.time, firing.pressure, firing.thrust
     pa = motor.ambient_pressure
@@ -192,8 +192,8 @@ def _thrust_level(firing: Firing, motor: Motor, window, notes: list[str]) -> Non
                      "unplugged load cell?); its level is not checked against the nozzle")
         return
     noz = motor.nozzle
-    eps = noz.exit_area / noz.throat_area
-    model = noz.efficiency * thrust_coefficient(motor.propellant.gamma, eps, pb[high], pa) * pb[high] * noz.throat_area
+    # the delivered C_F of the design's nozzle at its initial throat (eta C_F, or Eq. 37 for a .ric)
+    model = delivered_thrust_coefficient(noz, motor.propellant.gamma, pb[high], noz.throat_area, pa) * pb[high] * noz.throat_area
     m, f = float(np.median(model)), float(np.median(fb[high]))
     if not (m > 0 and math.isfinite(f)) or f == 0:
         return
@@ -202,7 +202,8 @@ def _thrust_level(firing: Firing, motor: Motor, window, notes: list[str]) -> Non
         return
     mix = _mixup(abs(f), firing, "thrust", m)
     what = (f"{_read_as(firing, 'thrust')} reads {_fmt(abs(f), 'N')} (median over the burn's upper half) where "
-            f"the nozzle gives eta C_F p A_t = {_fmt(m, 'N')} at the measured pressure ({_times(r)})")
+            f"the nozzle gives {'C_F,adj' if noz.loss_model == 'openmotor' else 'eta C_F'} p A_t = {_fmt(m, 'N')} "
+            f"at the measured pressure ({_times(r)})")
     if not (1.0 / THRUST_RATIO_ERROR <= r <= THRUST_RATIO_ERROR):
         raise _error(firing, "thrust",
                      f"{what}: no nozzle or breach moves the thrust {THRUST_RATIO_ERROR:g}x from that; "

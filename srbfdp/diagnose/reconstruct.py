@@ -155,7 +155,7 @@ def design_shape_sigma(web, motor: Motor, web_ref: float | None = None):
     return np.hypot(shape, burnout_spread_sigma(web, motor))
 
 
-def burnout_spread_sigma(web, motor: Motor):
+def burnout_spread_sigma(web, motor: Motor, signed: bool = False):
     """Relative error of S_b(R) from uneven regression [-].
 
     A real grain does not regress as one surface: its local webs differ by about
@@ -163,7 +163,9 @@ def burnout_spread_sigma(web, motor: Motor):
     shows is the design curve averaged over a Gaussian spread of webs. Where the design curve
     changes steeply (the web end of a BATES, the fins of a finocyl burning out) that average
     departs from the curve; the departure ``|f * N(0, spread) - f| / f`` is taken as the one-sigma
-    error. Past the web the curve is zero (burnt out); before R = 0 it is f(0).
+    error. Past the web the curve is zero (burnt out); before R = 0 it is f(0). With ``signed`` it
+    returns the signed excess ``f / (f * N(0, spread)) - 1`` the mass balance reads there instead
+    (the template of :mod:`.evidence`).
     """
     from scipy.ndimage import gaussian_filter1d
 
@@ -179,6 +181,9 @@ def burnout_spread_sigma(web, motor: Motor):
     f = np.where(grid < 0, g.burn_area(0.0), g.burn_area(np.clip(grid, 0.0, None)))
     blurred = gaussian_filter1d(f, unc.web_spread * w / dx, mode="nearest")
     with np.errstate(divide="ignore", invalid="ignore"):
+        if signed:  # the excess the design curve reads where the grain burns out unevenly: f/blurred - 1
+            rel = np.where(blurred > 0, f / blurred - 1.0, 0.0)
+            return np.interp(web, grid, np.clip(rel, -1.0, 1.0))
         rel = np.where(f > 0, np.abs(blurred - f) / f, 1.0)
     return np.interp(web, grid, np.minimum(rel, 1.0))
 

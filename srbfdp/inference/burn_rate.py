@@ -6,14 +6,16 @@ Two ways to get burn-rate points (r, p), then one weighted least-squares fit of
 
 Definitions (docs/model.md symbols; SI throughout, p absolute):
 
-* **ignition** t_ig: the first sample where the gauge pressure p - p_a reaches 10 % of its peak.
-* **web burnout** t_bo, by the tangent-bisector construction: the burn tangent is the straight
-  line fitted to the pressure over the last 20 % of the burn before the knee (the knee t_k is the
-  last sample before the steepest tail-off descent where the descent is still slower than half
-  the steepest; pressure smoothed over 2 % of the record); the tail-off tangent is the tangent at the steepest descent. In axes
-  scaled by the action time (10 %-of-peak points) and the peak gauge pressure, the bisector of the
-  angle the two tangents make, drawn from their intersection towards the curve, meets the curve
-  at t_bo. A trace whose pressure never falls below half its peak after the peak has no burnout
+* **ignition** t_ig: the first time the gauge pressure p - p_a reaches 10 % of its peak (linear
+  between samples), the start of the action time; its end is the last such time.
+* **web burnout** t_bo, by the tangent-bisector construction of the ballistic figures
+  (:mod:`srbfdp.numerics.tangent_bisector`, one implementation): the tail-off tangent is the
+  least-squares line through the run of samples around the steepest descent after the peak whose
+  slope is at least half the steepest, the run's first sample is the knee t_k; the plateau
+  tangent is the least-squares line through the pressure over the 10 % of the action time before
+  the knee; in axes scaled by the action time and the peak gauge pressure, the bisector of the
+  angle the two tangents make at their intersection meets the curve at t_bo. A trace whose
+  pressure never falls below half its peak after the peak has no burnout
   (:class:`~srbfdp.errors.InputError`).
 * **burn time** t_b = t_bo - t_ig.
 
@@ -71,7 +73,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..motor import BurnRateLaw, BurnRateTab, Grain
-from ..numerics.sampling import window_integral
+from ..numerics.sampling import window_integral, window_samples
+from ..numerics.tangent_bisector import REFERENCE_FRACTION, action_bounds, tangent_bisector
 
 __all__ = [
     "BurnTimes", "RatePoint", "PowerLawSegment", "BurnRateFit", "burn_times", "web_point",
@@ -182,17 +185,13 @@ class BurnRateFit:
 
 # ---- ballistic times -------------------------------------------------------------------------
 
-def _smooth(y, k):
-    if k <= 1:
-        return y
-    ker = np.ones(k) / k
-    pad = k // 2
-    yp = np.concatenate((np.full(pad, y[0]), y, np.full(k - 1 - pad, y[-1])))
-    return np.convolve(yp, ker, mode="valid")
-
-
 def burn_times(time, pressure, ambient_pressure: float = 101325.0, source: str = "") -> BurnTimes:
     """Ignition (10 % of peak), knee, web burnout (tangent bisector) and action end; see the module doc.
+
+    The action time and the tangent-bisector construction are those of the ballistic figures
+    (:func:`srbfdp.numerics.tangent_bisector.action_bounds` and
+    :func:`~srbfdp.numerics.tangent_bisector.tangent_bisector`, one implementation), on the
+    gauge pressure p - p_a.
 
     Parameters
     ----------
@@ -200,73 +199,31 @@ def burn_times(time, pressure, ambient_pressure: float = 101325.0, source: str =
         Samples [s], absolute chamber pressure [Pa].
     ambient_pressure : float
         p_a [Pa]; the 10 % thresholds apply to the gauge pressure p - p_a.
+
+    Raises
+    ------
+    InputError
+        Too few samples, no rise above ambient, a record that ends during the burn (the
+        pressure never falls below half its peak after the peak) or no tangent-bisector
+        construction.
     """
     t = np.asarray(time, dtype=float)
     pg = np.asarray(pressure, dtype=float) - ambient_pressure
     if t.size < 10:
         raise InputError("too few samples to find the burn", source=source)
-    h = float(np.median(np.diff(t)))
-    ps = _smooth(pg, max(1, int(round(0.02 * (t[-1] - t[0]) / h)) | 1))  # ~2 % of the record
-    i_pk = int(np.argmax(ps))
-    pk = float(ps[i_pk])
+    i_pk = int(np.argmax(pg))
+    pk = float(pg[i_pk])
     if not pk > 0:
         raise InputError("the pressure never rises above ambient", source=source)
-    above = ps >= 0.1 * pk
-    i_ig = int(np.argmax(above))
-    i_end = int(len(ps) - 1 - np.argmax(above[::-1]))
-    after = ps[i_pk:]
-    if after.min() > 0.5 * pk:
+    if np.min(pg[i_pk:]) > 0.5 * pk:
         raise InputError("no web burnout in the trace: the pressure never falls below half its peak "
                          "after the peak (the record ends during the burn)", source=source)
-    i_half = i_pk + int(np.argmax(after <= 0.5 * pk))  # first fall through half the peak
-    dp = np.gradient(ps, t)
-    lo = i_ig + max(1, (i_half - i_ig) // 2)
-    i_s = lo + int(np.argmin(dp[lo:i_half + 1]))  # steepest descent of the tail-off
-    m2 = dp[i_s]
-    if not m2 < 0:
-        raise InputError("no tail-off descent found for the web burnout", source=source)
-    slow = np.nonzero(dp[i_ig:i_s] > 0.5 * m2)[0]
-    i_k = i_ig + int(slow[-1]) if slow.size else i_s - 1
-    i_k = max(i_k, i_ig + 2)
-    i_w0 = min(i_ig + int(0.8 * (i_k - i_ig)), i_k - 2)
-    tt, pp = t[i_w0:i_k + 1], ps[i_w0:i_k + 1]
-    if tt.size >= 2:
-        m1, c1 = np.polyfit(tt, pp, 1)
-    else:
-        m1, c1 = 0.0, float(ps[i_k])
-    c2 = ps[i_s] - m2 * t[i_s]
-    T = max(t[i_end] - t[i_ig], h)
-    # normalised axes: x = t/T, y = p/pk; slopes in those units
-    s1, s2 = m1 * T / pk, m2 * T / pk
-    if abs(m1 - m2) < 1e-30:
-        t_x = t[i_s]
-    else:
-        t_x = (c2 - c1) / (m1 - m2)
-    p_x = m1 * t_x + c1
-    u1 = np.array([1.0, s1]) / np.hypot(1.0, s1)
-    u2 = np.array([1.0, s2]) / np.hypot(1.0, s2)
-    d = -u1 + u2  # from the intersection, between the backward burn tangent and the downward tail-off
-    d = d / np.hypot(*d)
-    X = np.array([t_x / T, p_x / pk])
-    Px = t / T - X[0]
-    Py = ps / pk - X[1]
-    f = d[0] * Py - d[1] * Px  # signed side of the bisector line
-    j0 = max(i_w0, 0)
-    j1 = min(i_end + 1, len(t) - 1)
-    seg = f[j0:j1 + 1]
-    cross = np.nonzero(np.sign(seg[:-1]) != np.sign(seg[1:]))[0]
-    if cross.size:
-        # the crossing nearest to the intersection point
-        cand = j0 + cross
-        dist = np.hypot(t[cand] / T - X[0], ps[cand] / pk - X[1])
-        j = int(cand[np.argmin(dist)])
-        fr = f[j] / (f[j] - f[j + 1])
-        t_bo = float(t[j] + fr * (t[j + 1] - t[j]))
-    else:
-        t_bo = float(t[i_s])
-    t_bo = float(np.clip(t_bo, t[i_k], t[i_end]))
-    return BurnTimes(ignition_s=float(t[i_ig]), knee_s=float(t[i_k]), burnout_s=t_bo,
-                     action_end_s=float(t[i_end]), peak_gauge_pa=pk)
+    t_on, t_off = action_bounds(t, pg, REFERENCE_FRACTION)
+    tb = tangent_bisector(t, pg, t_on, t_off) if t_on is not None else None
+    if tb is None:
+        raise InputError("no tail-off descent found for the tangent-bisector web burnout", source=source)
+    return BurnTimes(ignition_s=t_on, knee_s=min(tb.knee_s, tb.burnout_s), burnout_s=tb.burnout_s,
+                     action_end_s=t_off, peak_gauge_pa=pk)
 
 
 def web_point(time, pressure, web: float, *, ambient_pressure=101325.0, source="") -> RatePoint:
@@ -285,7 +242,8 @@ def mass_balance_rate(time, pressure, grain: Grain, density: float, throat_area:
                       cstar: float | None = None, *, ambient_pressure=101325.0, source=""):
     """r(t) along the burn from the measured p(t) (BR-3..BR-6).
 
-    Returns ``(t, p, r, R, cstar, times)``: the samples between ignition and burnout, the burn
+    Returns ``(t, p, r, R, cstar, times)``: the samples between ignition and burnout (both
+    interpolated onto the ends), the burn
     rate [m/s], the web R(t) [m], the c* used [m/s] (BR-6 when ``cstar`` is None) and the
     :class:`BurnTimes`.
     """
@@ -295,8 +253,9 @@ def mass_balance_rate(time, pressure, grain: Grain, density: float, throat_area:
     w = grain.web_thickness
     web_tab = np.linspace(0.0, w, 2001)
     vb_tab = grain.free_volume(web_tab) - grain.initial_free_volume  # V_b(R), increasing
-    inside = (t >= bt.ignition_s) & (t <= bt.burnout_s)
-    ti, pi = t[inside], p[inside]
+    # the samples of the burn with its ends interpolated, so the running integral reaches the
+    # whole (BR-6) integral at burnout and R(t_bo) = w holds
+    ti, pi = window_samples(t, p, bt.ignition_s, bt.burnout_s)
     from ..physics.burn import cumtrapz
 
     I = cumtrapz(pi, ti) + 0.0

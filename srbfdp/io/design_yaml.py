@@ -34,7 +34,14 @@ class YamlLimitError(yaml.YAMLError):
         self.problem_mark = mark
 
 
-class DesignLoader(yaml.SafeLoader):
+try:  # libyaml's event parser in C; the composer (where the limits are counted) stays in Python
+    from yaml.cyaml import CParser as _EventParser
+except ImportError:  # PyYAML built without libyaml
+    _EventParser = None
+
+
+class DesignLoader(*((_EventParser, yaml.composer.Composer, yaml.constructor.SafeConstructor, yaml.resolver.Resolver)
+                     if _EventParser is not None else (yaml.SafeLoader,))):
     """SafeLoader that reads ``4e-05``, ``1e5`` and ``7.0e-3`` as floats (YAML 1.1 wants a dot and a sign),
     with bounded work on any document: at most :data:`~srbfdp.io.limits.MAX_YAML_DEPTH` levels of
     nesting, :data:`~srbfdp.io.limits.MAX_YAML_ALIASES` aliases and
@@ -42,12 +49,20 @@ class DesignLoader(yaml.SafeLoader):
     refused before anything is built from it), integers of at most
     :data:`~srbfdp.io.limits.MAX_YAML_INT_DIGITS` digits.
 
-    It is the pure-Python loader on purpose: the composer is where the limits are counted
-    (libyaml's ``CSafeLoader`` composes in C, out of reach of these checks).
+    The composer is PyYAML's Python one on purpose: it is where the limits are counted (libyaml's
+    ``CSafeLoader`` composes in C, out of reach of these checks). The events it composes come from
+    libyaml's C parser when PyYAML has it (the Python parser took 1.3 s of CPU for the largest
+    document the limits allow, the C one 0.1 s), else from the Python parser.
     """
 
     def __init__(self, stream):
-        super().__init__(stream)
+        if _EventParser is not None:
+            _EventParser.__init__(self, stream)
+            yaml.composer.Composer.__init__(self)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+        else:
+            super().__init__(stream)
         self._depth = 0
         self._nodes = 0
         self._aliases = 0
@@ -70,7 +85,7 @@ class DesignLoader(yaml.SafeLoader):
             self._depth -= 1
 
     def get_single_node(self):
-        node = super().get_single_node()
+        node = yaml.composer.Composer.get_single_node(self)  # not the C parser's own composer
         if node is not None:
             check_expanded_size(node)
         return node
@@ -123,7 +138,7 @@ def _bounded_int(loader, node):
     digits = len(str(node.value).replace("_", "").lstrip("+-"))
     if digits > MAX_YAML_INT_DIGITS:
         raise YamlLimitError(f"an integer of {digits} digits (at most {MAX_YAML_INT_DIGITS})", node.start_mark)
-    return yaml.SafeLoader.construct_yaml_int(loader, node)
+    return yaml.constructor.SafeConstructor.construct_yaml_int(loader, node)
 
 
 DesignLoader.add_constructor("tag:yaml.org,2002:int", _bounded_int)
@@ -147,6 +162,8 @@ def read_yaml(text: str, *, source: str = "", loader=DesignLoader) -> dict:
         problem = getattr(exc, "problem", None) or (str(exc).splitlines() or [type(exc).__name__])[0]
         if len(problem) > 200:  # PyYAML quotes the offending token (an alias or tag name of any length)
             problem = problem[:197] + "..."
+        if "maximum nesting depth" in problem:  # libyaml's scanner, looking ahead past our own count
+            exc, problem = YamlLimitError(problem), f"nested deeper than {MAX_YAML_DEPTH} levels"
         if isinstance(exc, YamlLimitError):
             raise DesignError(f"the YAML document exceeds a limit: {problem}{where}", source=source) from None
         raise DesignError(f"not a valid YAML file{where}: {problem}", source=source) from None

@@ -21,9 +21,15 @@ import numpy as np
 from ..errors import FiringFileError, OptionError
 from ..numerics.sampling import trapezoid
 
-__all__ = ["EngHeader", "eng_curve", "format_eng", "parse_eng", "read_eng", "DEFAULT_MAX_POINTS"]
+__all__ = ["EngHeader", "eng_curve", "format_eng", "parse_eng", "read_eng", "read_eng_table", "ENG_SUFFIXES",
+           "THRUST_ONLY", "DEFAULT_MAX_POINTS"]
 
 DEFAULT_MAX_POINTS = 32
+ENG_SUFFIXES = (".eng",)
+#: Why a command that needs the chamber pressure refuses a ``.eng`` file, and what reads one.
+THRUST_ONLY = ("a RASP .eng file holds a thrust curve only (no chamber pressure), and this command needs the "
+               "pressure trace; a .eng is read by 'srbfdp export FILE.eng --eng OUT.eng' (written again, with its "
+               "impulse, class and burn time) and as '--thrust-file FILE.eng' beside a pressure file")
 _NAME = re.compile(r"^[A-Za-z0-9_.\-+]+$")
 
 
@@ -140,43 +146,68 @@ def format_eng(header: EngHeader, t: np.ndarray, f: np.ndarray, comments: tuple[
 
 def parse_eng(text: str, source: str = "") -> tuple[EngHeader, np.ndarray, np.ndarray]:
     """Header and (time [s], thrust [N]) of a ``.eng`` file's text; the first motor of a file
-    that holds several. A (0, 0) point is prepended when the curve starts after 0."""
-    rows = [ln.strip() for ln in text.splitlines()]
-    rows = [ln for ln in rows if ln and not ln.startswith(";")]
+    that holds several. A (0, 0) point is prepended when the curve starts after 0.
+
+    Raises
+    ------
+    FiringFileError
+        With ``field`` the line (numbered as in the file, comments and blank lines counted):
+        no header, a header of too few fields or with text for a number, a data line that is not
+        a ``time thrust`` pair of numbers, a time not after the one before, a negative thrust.
+    """
+    rows = [(n, ln.strip()) for n, ln in enumerate(text.splitlines(), start=1)]
+    rows = [(n, ln) for n, ln in rows if ln and not ln.startswith(";")]
     if not rows:
-        raise FiringFileError("no header line in the .eng file (only comments or blank lines)", source=source)
-    parts = rows[0].split()
+        raise FiringFileError("no header line in the .eng file (only comments or blank lines); expected "
+                              "NAME DIAMETER_mm LENGTH_mm DELAYS PROP_MASS_kg TOTAL_MASS_kg MAKER", source=source,
+                              field="header")
+    hn, head = rows[0]
+    parts = head.split()
     if len(parts) < 7:
         raise FiringFileError(
-            f"the .eng header {rows[0][:80]!r} has {len(parts)} fields; expected NAME DIAMETER_mm LENGTH_mm "
-            "DELAYS PROP_MASS_kg TOTAL_MASS_kg MAKER", source=source, field="header")
+            f"the .eng header {head[:80]!r} has {len(parts)} fields; expected NAME DIAMETER_mm LENGTH_mm "
+            "DELAYS PROP_MASS_kg TOTAL_MASS_kg MAKER", source=source, field=f"line {hn}")
     try:
         header = EngHeader(parts[0], float(parts[1]), float(parts[2]), parts[3], float(parts[4]),
                            float(parts[5]), " ".join(parts[6:]))
     except ValueError:
-        raise FiringFileError(f"the .eng header {rows[0][:80]!r}: diameter, length and masses must be numbers",
-                              source=source, field="header") from None
-    ts, fs = [], []
-    for n, ln in enumerate(rows[1:], start=2):
+        raise FiringFileError(f"the .eng header {head[:80]!r}: diameter, length and masses must be "
+                              "numbers", source=source, field=f"line {hn}") from None
+    lines, ts, fs = [], [], []
+    for n, ln in rows[1:]:
         p = ln.split()
         if len(p) != 2:
             if ts and len(p) >= 7:  # the next motor of a multi-motor file
                 break
-            raise FiringFileError(f"data line {n} {ln[:60]!r} is not a 'time thrust' pair", source=source,
+            raise FiringFileError(f"{ln[:60]!r} is not a 'time thrust' pair", source=source,
                                   field=f"line {n}")
         try:
-            ts.append(float(p[0]))
-            fs.append(float(p[1]))
+            a, b = float(p[0]), float(p[1])
         except ValueError:
-            raise FiringFileError(f"data line {n} {ln[:60]!r} holds text, not numbers", source=source,
+            raise FiringFileError(f"{ln[:60]!r} holds text, not numbers", source=source,
                                   field=f"line {n}") from None
+        lines.append(n)
+        ts.append(a)
+        fs.append(b)
     t, f = np.array(ts), np.array(fs)
     if t.size < 2:
         raise FiringFileError(f"the .eng curve has {t.size} point(s); at least 2 are needed", source=source)
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(f))) or np.any(np.diff(t) <= 0) or t[0] < 0:
-        raise FiringFileError("the .eng times must be finite, >= 0 and strictly increasing", source=source)
+    bad = ~(np.isfinite(t) & np.isfinite(f))
+    if bad.any():
+        n = lines[int(np.argmax(bad))]
+        raise FiringFileError(f"the .eng time and thrust must be finite numbers", source=source,
+                              field=f"line {n}")
+    if t[0] < 0:
+        raise FiringFileError(f"the .eng times start at {t[0]:g} s; they must be >= 0",
+                              source=source, field=f"line {lines[0]}")
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise FiringFileError(f"time {t[i]:g} s is not after {t[i - 1]:g} s on line {lines[i - 1]}: "
+                              "the .eng times must be strictly increasing", source=source, field=f"line {lines[i]}")
     if np.any(f < 0):
-        raise FiringFileError("the .eng curve has a negative thrust", source=source)
+        n = lines[int(np.argmax(f < 0))]
+        raise FiringFileError("the .eng curve has a negative thrust", source=source, field=f"line {n}")
     if t[0] > 0:
         t, f = np.concatenate(([0.0], t)), np.concatenate(([0.0], f))
     return header, t, f
@@ -195,3 +226,16 @@ def read_eng(path) -> tuple[EngHeader, np.ndarray, np.ndarray]:
     except UnicodeDecodeError:
         raise FiringFileError("not a text file (a .eng file is text)", source=src) from None
     return parse_eng(text, src)
+
+
+def read_eng_table(path):
+    """A ``.eng`` file as a table of ``time (s)`` and ``thrust (N)`` (with the implied (0, 0) start),
+    for the readers of a thrust file (``--thrust-file``): the same column and unit detection follows.
+    Returns (table, notes)."""
+    import pandas as pd
+
+    from .tables import RawTable
+
+    h, t, f = read_eng(path)
+    frame = pd.DataFrame({"time (s)": t, "thrust (N)": f})
+    return RawTable(frame, str(path), first_line=None), [f"read as a RASP .eng thrust curve (motor {h.name}, {t.size} points)"]

@@ -62,12 +62,13 @@ def _unit_read(role: str, unit: str | None, overrides) -> str:
     return f"read in {unit} (the header unit)"
 
 
-def _check_magnitude(x, role: str, col: str, unit: str | None, overrides, src: str) -> None:
-    """A peak beyond any solid motor is a unit or column mistake: exit 2, suggesting the likely unit."""
+def _check_magnitude(x, role: str, col: str, unit: str | None, overrides, src: str) -> float:
+    """A peak beyond any solid motor is a unit or column mistake: exit 2, suggesting the likely unit.
+    Returns the peak (:func:`robust_peak` [SI]) for the channel health to reuse."""
     bound = MAX_PEAK_PRESSURE if role == "pressure" else MAX_PEAK_THRUST
     peak = robust_peak(x)
     if not (peak > bound):
-        return
+        return peak
     lo, hi = PLAUSIBLE_PEAK[role]
     guesses = unit_guesses(peak, unit, role, lo, hi)
     what = ("chamber pressures of solid motors stay below ~70 MPa" if role == "pressure"
@@ -220,6 +221,7 @@ def read_firing(
     fchans = []
     if thrust_path is None and "thrust" in mapping:
         fchans = [_read_channel("thrust", c, u, ctx, gauge) for c, u in _members("thrust", mapping, sets, overrides)]
+    del table, ctx, rows  # the file's columns are read: free them before the health checks
     p, f, flags, redundant = _fuse_sets(t, pchans, fchans, ambient_pressure, notes)
     spikes, dropouts = {}, {}
     for role, chans in (("pressure", pchans), ("thrust", fchans)):
@@ -252,9 +254,13 @@ def read_firing(
             f"pressure goes below zero (min {p.min():.4g} Pa): if the transducer reads gauge "
             "pressure, pass --pressure-gauge"
         )
+    # the robust peak the magnitude check took, when the pressure is still that channel as read
+    peak = pchans[0]["peak"] if p is pchans[0]["x"] else None
     t, p, f, flags, quality = apply_quality(t, p, f, flags, columns, ambient_pressure, spikes, dropouts,
-                                            notes, src, redundant=redundant)
-    step = np.median(np.diff(t))
+                                            notes, src, redundant=redundant, pressure_peak=peak)
+    dt = np.diff(t)
+    step = np.median(dt, overwrite_input=True)  # dt is ours: no second copy of a long record's steps
+    del dt
     notes.insert(0, f"{t.size} samples from {t[0]:.6g} s to {t[-1]:.6g} s, median step {step * 1e3:.4g} ms")
     return Firing(
         time=np.ascontiguousarray(t, dtype=np.float64),
@@ -332,9 +338,9 @@ def _read_channel(role, col, unit, ctx, gauge) -> dict:
     x, flags = clean_channel(table, col, x, t, rows, role, notes)
     hampel = hampel_spikes(x)
     x, flags = find_spikes(x, flags, role, col, despike, notes, found=hampel)
-    _check_magnitude(x, role, col, unit, overrides, src)
+    peak = _check_magnitude(x, role, col, unit, overrides, src)
     return {"col": col, "unit": unit_read, "x": x, "flags": flags, "spikes": int(hampel[0].sum()),
-            "dropouts": dropouts, "used": True}
+            "dropouts": dropouts, "used": True, "peak": peak}
 
 
 def _fuse_sets(t, pchans, fchans, ambient, notes):
@@ -376,13 +382,15 @@ def _time_from_rate(rate, n: int, notes: list[str]):
     return np.arange(n, dtype=np.float64) / float(rate), np.arange(n), "(--rate)", "s"
 
 
-def apply_quality(t, p, f, flags, columns, ambient, spikes, dropouts, notes, src, redundant=()):
+def apply_quality(t, p, f, flags, columns, ambient, spikes, dropouts, notes, src, redundant=(), pressure_peak=None):
     """Channel health (:mod:`.quality`) and what the reader does about it: a dead thrust channel
     becomes not measured, a dead pressure channel is an error, a held pressure is resampled onto
-    its change points (the samples the logger really took)."""
+    its change points (the samples the logger really took). ``pressure_peak``: the robust peak of
+    ``p`` when the reader has it."""
     from .quality import assess, resample_on_changes
 
-    q = assess(t, p, f, columns=columns, ambient=ambient, spikes=spikes, dropouts=dropouts)
+    q = assess(t, p, f, columns=columns, ambient=ambient, spikes=spikes, dropouts=dropouts,
+               pressure_peak=pressure_peak)
     if redundant:  # the fused channels' health above; each member's and the cross-check here
         from dataclasses import replace
 

@@ -7,6 +7,9 @@
 - A file whose suffix does not match its bytes (gzip bytes in a ``.parquet``, a workbook named
   ``.csv``) is an error that says what the bytes look like: gzip ``1f 8b``, bzip2 ``BZh``,
   xz ``fd 37 7a 58 5a 00``, zip (xlsx) ``PK 03 04``, Parquet ``PAR1``, old Excel (OLE) ``d0 cf 11 e0``.
+- A RASP ``.eng`` thrust curve (:mod:`.eng`) is a thrust file: read as ``time (s), thrust (N)`` where
+  a thrust file is read (``--thrust-file``), and refused with one line saying what reads it
+  (``export``) where a firing with its chamber pressure is needed.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import zlib
 from pathlib import Path
 
 from ..errors import FiringFileError, OptionError, SrbfdpError
+from .eng import ENG_SUFFIXES, THRUST_ONLY, read_eng_table
 from .tables import NUMBER_PATTERN, CSV_SUFFIXES, PARQUET_SUFFIXES, read_table, RawTable
 
 __all__ = ["COMPRESSED_SUFFIXES", "EXCEL_SUFFIXES", "read_any_table", "sniff"]
@@ -88,7 +92,8 @@ def _read_any_table(path, what: str = "firing file", *, sheet=None, columns=None
     path : path
         CSV (``.csv``, ``.txt``, ``.dat``, ``.tsv``), compressed CSV (``.csv.gz``, ``.csv.bz2``,
         ``.csv.xz``), Parquet (``.parquet``, ``.pq``) or an Excel workbook (``.xlsx``, ``.xlsm``);
-        other suffixes are read by what their bytes look like.
+        a RASP ``.eng`` thrust curve when ``what`` is "thrust file" (else an error saying a .eng
+        holds no pressure); other suffixes are read by what their bytes look like.
     sheet : str or int, optional
         Workbook sheet by name or 0-based index; default the first.
     columns : callable, optional
@@ -108,6 +113,10 @@ def _read_any_table(path, what: str = "firing file", *, sheet=None, columns=None
         return read_table(path, what), []  # missing, a folder, not a regular file, empty: its errors
     kind = sniff(path)
     last, before = _suffix(path)
+    if last in ENG_SUFFIXES:  # a thrust curve: read as a thrust file, refused where the pressure is needed
+        if what != "thrust file":
+            raise FiringFileError(THRUST_ONLY, source=src)
+        return read_eng_table(path)
     if last in _COMPRESSED:
         expected = _COMPRESSED[last][0]
         if kind == "binary":

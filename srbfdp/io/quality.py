@@ -136,14 +136,15 @@ class DataQuality:
         return d
 
 
-def burn_window(t: np.ndarray, p: np.ndarray) -> tuple[int, int, int, float]:
+def burn_window(t: np.ndarray, p: np.ndarray, peak: float | None = None) -> tuple[int, int, int, float]:
     """(first, last + 1) indices of the burn, the idle samples before it and the rest level [Pa].
 
     The burn is where ``p`` exceeds ``rest + BURN_FRACTION (peak - rest)``; ``rest`` is the low
-    end of the record (its 1st percentile), ``peak`` a 5-sample median peak.
+    end of the record (its 1st percentile), ``peak`` a 5-sample median peak
+    (:func:`srbfdp.numerics.sampling.robust_peak` of ``p``, computed here unless the caller has it).
     """
     rest = float(np.percentile(p, 1.0))
-    peak = robust_peak(p)
+    peak = robust_peak(p) if peak is None else peak
     above = np.flatnonzero(p > rest + BURN_FRACTION * (peak - rest))
     if above.size < 2:
         return 0, p.size, 0, rest
@@ -152,12 +153,13 @@ def burn_window(t: np.ndarray, p: np.ndarray) -> tuple[int, int, int, float]:
     return i0, i1, n_idle, rest
 
 
-def idle_after(t: np.ndarray, p: np.ndarray, i1: int, rest: float) -> int:
+def idle_after(t: np.ndarray, p: np.ndarray, i1: int, rest: float, peak: float | None = None) -> int:
     """First index of the idle data after burnout: ``SETTLE_FALLS`` tail-off times (50 % to 10 % of
-    the rise) after the burn's end ``i1`` (from :func:`burn_window`); ``p.size`` when none."""
+    the rise) after the burn's end ``i1`` (from :func:`burn_window`); ``p.size`` when none. ``peak``:
+    the robust peak of ``p`` when the caller has it (as for :func:`burn_window`)."""
     if i1 < 1 or i1 >= p.size:
         return int(p.size)
-    peak = robust_peak(p)
+    peak = robust_peak(p) if peak is None else peak
     above = np.flatnonzero(p[:i1] > rest + DRIFT_WINDOW_FRACTION * (peak - rest))
     t_end = float(t[i1 - 1])
     fall = t_end - float(t[above[-1]]) if above.size else 0.0
@@ -200,28 +202,69 @@ def _clip(t, x, i0, i1, held_ratio):
     return best
 
 
+#: samples per block of the drift fit's sums [-]: the fit's temporaries stay a few MB whatever
+#: the record's length (a 12 M-row firing's full design matrix and its least-squares copy were 0.6 GB)
+TREND_BLOCK = 1 << 18
+
+
 def gain_trend(t, p, f, i0, i1, rest):
     """(delta, sigma): relative pressure gain change over the steady burn from the fit
-    ``F = a p + b + c p tau`` (least squares), ``delta = -c / a``."""
-    seg = slice(i0, i1)
-    pp, ff, tt = p[seg], f[seg], t[seg]
-    peak = np.max(pp)
-    keep = pp > rest + DRIFT_WINDOW_FRACTION * (peak - rest)
-    if keep.sum() < 20:
+    ``F = a p + b + c p tau`` (least squares), ``delta = -c / a`` (module text; p [Pa], F [N],
+    tau 0..1 over the fitted samples).
+
+    The same least squares as on the full design matrix ``[p, 1, p tau]``, from its normal equations
+    on centred columns, accumulated block by block (``TREND_BLOCK`` samples): with the intercept
+    profiled out, ``(a, c)`` solve the 2 x 2 system of the centred cross products ``S`` and their
+    covariance is ``s^2 S^-1``; ``s^2`` is the residual sum of squares over ``n - 3`` (a third pass on
+    the residuals themselves, not the cancelling identity ``S_ff - beta . S_xf``). sigma by the
+    delta method on ``-c / a``.
+    """
+    pp = p[i0:i1]
+    if pp.size < 20:
         return None, None
-    pp, ff, tt = pp[keep], ff[keep], tt[keep]
-    tau = (tt - tt[0]) / max(tt[-1] - tt[0], 1e-12)
-    A = np.column_stack([pp, np.ones_like(pp), pp * tau])
-    coef, res, rank, _ = np.linalg.lstsq(A, ff, rcond=None)
-    if rank < 3 or not coef[0] > 0:
+    keep = pp > rest + DRIFT_WINDOW_FRACTION * (np.max(pp) - rest)
+    n = int(np.count_nonzero(keep))
+    if n < 20:
         return None, None
-    dof = max(pp.size - 3, 1)
-    s2 = float(np.sum((ff - A @ coef) ** 2)) / dof
-    cov = s2 * np.linalg.pinv(A.T @ A)
-    a, c = coef[0], coef[2]
+    first, last = int(np.argmax(keep)), int(keep.size - 1 - np.argmax(keep[::-1]))
+    t0, t1 = float(t[i0 + first]), float(t[i0 + last])
+    span = max(t1 - t0, 1e-12)
+
+    def blocks():  # (p, F, p tau) of the kept samples, one block at a time
+        for a in range(first, last + 1, TREND_BLOCK):
+            b = min(a + TREND_BLOCK, last + 1)
+            k = keep[a:b]
+            pb = pp[a:b][k]
+            yield pb, f[i0 + a:i0 + b][k], pb * ((t[i0 + a:i0 + b][k] - t0) / span)
+
+    sums = np.zeros(3)
+    for pb, fb, vb in blocks():
+        sums += (pb.sum(), fb.sum(), vb.sum())
+    mp, mf, mv = sums / n
+    S = np.zeros((3, 3))  # centred cross products of (p, p tau, F)
+    for pb, fb, vb in blocks():
+        X = np.column_stack((pb - mp, vb - mv, fb - mf))
+        S += X.T @ X
+    sxx, sxf = S[:2, :2], S[:2, 2]
+    # rank as lstsq judges it: the centred columns' singular values against eps * n
+    scale = np.sqrt(np.diag(sxx))
+    if not np.all(scale > 0):
+        return None, None
+    sv = np.linalg.svd(sxx / np.outer(scale, scale), compute_uv=False)
+    if not sv[-1] > (np.finfo(float).eps * n) ** 2 * sv[0]:
+        return None, None
+    a, c = np.linalg.solve(sxx, sxf)
+    if not a > 0:
+        return None, None
+    b = mf - a * mp - c * mv
+    rss = 0.0
+    for pb, fb, vb in blocks():
+        r = fb - (a * pb + b + c * vb)
+        rss += float(r @ r)
+    s2 = rss / max(n - 3, 1)
+    cov = s2 * np.linalg.inv(sxx)
     delta = -c / a
-    # delta method on -c/a
-    g = np.array([c / a**2, 0.0, -1.0 / a])
+    g = np.array([c / a**2, -1.0 / a])  # d(-c/a) / d(a, c)
     sigma = float(np.sqrt(max(g @ cov @ g, 0.0)))
     return float(delta), sigma
 
@@ -279,7 +322,8 @@ def assess_channel(role, column, t, x, i0, i1, n_idle, *, expected_rest, ambient
     )
 
 
-def assess(t, p, f=None, *, columns=None, ambient=101325.0, spikes=None, dropouts=None) -> DataQuality:
+def assess(t, p, f=None, *, columns=None, ambient=101325.0, spikes=None, dropouts=None,
+           pressure_peak: float | None = None) -> DataQuality:
     """Health of the pressure and (when given) thrust channels of one firing.
 
     Parameters
@@ -296,14 +340,18 @@ def assess(t, p, f=None, *, columns=None, ambient=101325.0, spikes=None, dropout
         Ambient pressure [Pa], the pressure's expected rest level.
     spikes, dropouts : dict, optional
         role -> counts from the reader.
+    pressure_peak : float, optional
+        :func:`srbfdp.numerics.sampling.robust_peak` of ``p`` [Pa] when the reader has it already
+        (it bounds each channel's peak); computed here otherwise.
     """
     t = np.asarray(t, np.float64)
     p = np.asarray(p, np.float64)
     columns = columns or {}
     spikes = spikes or {}
     dropouts = dropouts or {}
-    i0, i1, n_idle, rest = burn_window(t, p)
-    j_after = idle_after(t, p, i1, rest)
+    peak = robust_peak(p) if pressure_peak is None else pressure_peak
+    i0, i1, n_idle, rest = burn_window(t, p, peak)
+    j_after = idle_after(t, p, i1, rest, peak)
     pq = assess_channel("pressure", columns.get("pressure", "pressure"), t, p, i0, i1, n_idle,
                         expected_rest=ambient, ambient=ambient, spikes=spikes.get("pressure", 0),
                         dropouts=dropouts.get("pressure", 0), j_after=j_after)

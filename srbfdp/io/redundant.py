@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..numerics.fusion import DRIFT_K, RATIO_TOLERANCE, attribute_pair, cross_check, fuse
+from ..numerics.sampling import robust_peak
 from .quality import (DRIFT_TOLERANCE, DRIFT_WINDOW_FRACTION, ChannelQuality, gain_trend, assess_channel,
                       burn_window, idle_after)
 
@@ -149,8 +150,9 @@ def combine(role: str, t: np.ndarray, columns: list[str], values: list[np.ndarra
     x = np.vstack([np.asarray(v, np.float64) for v in values])
     zero = ambient if role == "pressure" else 0.0
     win_src = np.median(x, axis=0) if role == "pressure" or pressure is None else np.asarray(pressure, np.float64)
-    i0, i1, n_idle, rest = burn_window(t, win_src)
-    j_after = idle_after(t, win_src, i1, rest)
+    peak = robust_peak(win_src)  # once, for both
+    i0, i1, n_idle, rest = burn_window(t, win_src, peak)
+    j_after = idle_after(t, win_src, i1, rest, peak)
     health = [assess_channel(role, c, t, x[k], i0, i1, n_idle, expected_rest=zero, ambient=ambient,
                              spikes=spikes[k], dropouts=dropouts[k], j_after=j_after)
               for k, c in enumerate(columns)]

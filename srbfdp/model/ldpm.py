@@ -26,7 +26,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..errors import ConvergenceError, OptionError
 from ..motor import FaultSite, Motor
@@ -369,6 +368,8 @@ def _apply(rhs: _Rhs, what: str, y: np.ndarray, t: float) -> None:
 
 
 def _integrate_ode(rhs: _Rhs, motor: Motor, t_out: np.ndarray, rtol: float):
+    from scipy.integrate import solve_ivp  # here: analyze needs only chamber_time_constant of this module
+
     y = _initial_state(motor)
     scale = np.array([1.0, motor.ambient_pressure, motor.grain.web_thickness, motor.grain.initial_free_volume,
                       motor.nozzle.throat_radius, motor.nozzle.throat_radius, 100.0, 1.0])
@@ -582,17 +583,10 @@ def thrust_components(motor: Motor, pressure, throat_area, hole_area, site: Faul
     p = np.maximum(np.asarray(pressure, dtype=float), 1.0)
     s_t = np.asarray(throat_area, dtype=float)
     s_h = np.asarray(hole_area, dtype=float)
-    eps = np.maximum(motor.nozzle.exit_area / s_t, 1.0)
-    cf = gas.thrust_coefficient(pr.gamma, eps, p, motor.ambient_pressure)
-    noz = motor.nozzle
-    if noz.loss_model == "openmotor":
-        from ..physics.nozzle_losses import adjusted_thrust_coefficient
+    from ..physics.nozzle_losses import delivered_thrust_coefficient
 
-        # a non-positive area (e.g. a reconstructed one) gives no thrust below; keep the factor finite
-        d_t = 2.0 * np.sqrt(np.maximum(s_t, 1e-12 * noz.throat_area) / np.pi)
-        cf_eff = adjusted_thrust_coefficient(cf, noz.efficiency, noz.divergence_half_angle, noz.throat_length, d_t)
-    else:
-        cf_eff = noz.efficiency * cf
+    # eta C_F, or openMotor's C_F,adj (Eq. 37) at the current throat: the one definition
+    cf_eff = delivered_thrust_coefficient(motor.nozzle, pr.gamma, p, s_t, motor.ambient_pressure)
     f_noz = np.maximum(cf_eff * p * s_t, 0.0)
     cf_h = gas.thrust_coefficient(pr.gamma, np.ones_like(p), p, motor.ambient_pressure)
     f_hole = np.where(s_h > 0, np.maximum(cf_h * p * s_h, 0.0), 0.0)

@@ -97,3 +97,43 @@ def throat_change_rate(pressure, erosion_coefficient, slag_coefficient):
     with np.errstate(divide="ignore"):
         rate = erosion_coefficient * p - np.where(p > 0.0, slag_coefficient / np.where(p > 0.0, p, 1.0), 0.0)
     return np.where(p > 0.0, rate, 0.0)
+
+
+def delivered_thrust_coefficient(nozzle, gamma, pressure, throat_area, ambient_pressure):
+    """The delivered thrust coefficient C_F,eff of a design's nozzle [-]: the one definition that
+    the forward model, the load-cell throat, the plausibility check and the thrust decomposition use.
+
+    .. math:: C_{F,eff} = \\eta\\,C_F(\\epsilon) \\quad \\text{(loss model "efficiency": YAML designs)}
+
+    .. math:: C_{F,eff} = C_{F,adj} = \\lambda_d\\,\\lambda_t\\,\\eta\\,(\\lambda_s C_F(\\epsilon) + 1 - \\lambda_s)
+       \\quad \\text{(loss model "openmotor": ``.ric`` designs, Eq. 37)}
+
+    with C_F the ideal coefficient (docs/model.md, thrust) at the expansion ratio
+    eps = max(A_e / s_t, 1) of the current throat s_t, and lambda_t at the current throat
+    diameter D_t = 2 sqrt(s_t / pi). The nozzle thrust is F_N = C_F,eff p s_t [N].
+
+    Parameters
+    ----------
+    nozzle : srbfdp.motor.Nozzle
+        ``efficiency``, ``exit_area``, ``loss_model``, ``divergence_half_angle`` [deg],
+        ``throat_length`` [m], ``throat_area`` [m2] (the floor of the throat-length factor's
+        diameter: a non-positive reconstructed area keeps the factor finite).
+    gamma : float
+        Ratio of specific heats. [-]
+    pressure : array_like
+        Chamber pressure p. [Pa]
+    throat_area : array_like
+        Current nozzle throat area s_t, > 0. [m2]
+    ambient_pressure : float
+        p_a. [Pa]
+    """
+    from .gas import thrust_coefficient
+
+    s_t = np.asarray(throat_area, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eps = np.maximum(nozzle.exit_area / s_t, 1.0)
+    cf = thrust_coefficient(gamma, eps, pressure, ambient_pressure)
+    if nozzle.loss_model == "openmotor":
+        d_t = 2.0 * np.sqrt(np.maximum(s_t, 1e-12 * nozzle.throat_area) / np.pi)
+        return adjusted_thrust_coefficient(cf, nozzle.efficiency, nozzle.divergence_half_angle, nozzle.throat_length, d_t)
+    return nozzle.efficiency * cf

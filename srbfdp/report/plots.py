@@ -29,9 +29,30 @@ DPI = 110
 N_OUT = 4000
 
 
-def new_figure(nrows: int = 1, figsize=(9.0, 4.8), sharex: bool = False):
-    """A Figure on an Agg canvas (independent of any pyplot backend) and its axes."""
-    fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
+#: fixed margins of the analysis figures [in]: room for the tick labels and y label on the left, the
+#: secondary axis's tick labels and label on the right, the title above and the time axis below.
+#: Fixed instead of matplotlib's constrained layout, which measures every text of a figure again at
+#: each draw (a third of the figures' CPU time for the four figures of ``analyze``)
+MARGINS_IN = {"left": 0.85, "right": 0.95, "top": 0.42, "bottom": 0.52}
+#: the right margin of a figure without a secondary axis [in]
+MARGIN_RIGHT_PLAIN_IN = 0.25
+#: vertical space between stacked axes, a fraction of the mean axes height [-]: a title and the
+#: tick labels of the axes above fit in it
+HSPACE = 0.3
+
+
+def new_figure(nrows: int = 1, figsize=(9.0, 4.8), sharex: bool = False, margins: dict | None = None):
+    """A Figure on an Agg canvas (independent of any pyplot backend) and its axes.
+
+    ``margins`` (left, right, top, bottom [in]) places the axes by fixed margins (see
+    ``MARGINS_IN``); without it the figure uses matplotlib's constrained layout."""
+    if margins is None:
+        fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
+    else:
+        fig = Figure(figsize=figsize, dpi=DPI)
+        w, h = figsize
+        fig.subplots_adjust(left=margins["left"] / w, right=1.0 - margins["right"] / w,
+                            top=1.0 - margins["top"] / h, bottom=margins["bottom"] / h, hspace=HSPACE)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
     return fig, axes
@@ -141,7 +162,7 @@ def pressure_figure(result: AnalysisResult) -> Figure:
     The model is drawn full only inside the analysis window, where it is compared with the data;
     outside (ignition transient, tail-off) it is drawn faint.
     """
-    fig, (ax,) = new_figure()
+    fig, (ax,) = new_figure(margins=MARGINS_IN)
     f, rec = result.firing, result.reconstruction
     du = display_units(result)
     (unit, per), (unit2, per2), (ref, offset) = du["pressure"], du["pressure2"], du["gauge"]
@@ -193,7 +214,7 @@ def hole_area_figure(result: AnalysisResult) -> Figure:
     tables keep the signed values. The band is drawn inside the analysis window only (outside it
     the reconstruction has no meaning); after the window the held last value is drawn dashed.
     """
-    fig, (ax,) = new_figure()
+    fig, (ax,) = new_figure(margins=MARGINS_IN)
     rec = result.reconstruction
     du = display_units(result)
     (unit, per), (unit2, per2) = du["area"], du["area2"]
@@ -238,7 +259,7 @@ def hole_area_figure(result: AnalysisResult) -> Figure:
 def thrust_figure(result: AnalysisResult) -> Figure:
     """Measured thrust, nozzle and hole thrust and the load-cell model, in the file's unit (lbf,
     N, else kN) with a second unit on the right."""
-    fig, (ax,) = new_figure()
+    fig, (ax,) = new_figure(margins=MARGINS_IN)
     du = display_units(result)
     (unit, per), (unit2, per2) = du["thrust"], du["thrust2"]
     th = result.thrust
@@ -260,7 +281,8 @@ def thrust_figure(result: AnalysisResult) -> Figure:
 
 def residuals_figure(result: AnalysisResult) -> Figure:
     """Pressure residual against the nominal model and effective-throat excess, in % (active window)."""
-    fig, (ax1, ax2) = new_figure(2, figsize=(9.0, 6.4), sharex=True)
+    fig, (ax1, ax2) = new_figure(2, figsize=(9.0, 6.4), sharex=True,
+                                 margins={**MARGINS_IN, "right": MARGIN_RIGHT_PLAIN_IN})
     rec = result.reconstruction
     t = np.asarray(rec.time, dtype=float)
     active = np.asarray(rec.active, dtype=bool)

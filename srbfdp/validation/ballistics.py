@@ -29,6 +29,8 @@ with p = (gamma-1) E/V and R_g T = p V/m. What differs from the LDPM on purpose:
 * **Flow** through each throat A at stagnation p and T:
   ``mdot = A p psi(p_a/p) / sqrt(R_g T)`` [kg/s], psi = Gamma when choked, else the subsonic
   orifice function sqrt(2 gamma/(gamma-1) (x^(2/gamma) - x^((gamma+1)/gamma))).
+* **Thrust** (:func:`load_cell`): C_F,eff p_aft A_t plus the hole jet, C_F,eff = eta C_F or, for a
+  ``.ric`` design, openMotor's losses restated here (:class:`NozzleLosses`, docs/model.md Eq. 37).
 * **Integrator**: classic RK4 with a fixed step dt = tau0/10 (tau0 the emptying time of the
   design at ignition, docs/model.md *Time scales*), clipped to [2e-5, 1e-3] s; the onset of the
   hole is an event between steps (r_h jumps from 0 to r_h0 on the step where R crosses R_on).
@@ -236,10 +238,49 @@ def thrust_coefficient(gamma: float, eps, p, p_a: float) -> np.ndarray:
     return np.maximum(cf, 0.0)
 
 
-def load_cell(gamma: float, eta: float, A_e: float, p_aft, p, A_t, A_h, sign: float, p_a: float) -> np.ndarray:
-    """F = eta C_F(A_e/A_t) p_aft A_t + sign C_F(1) p A_h [N] (docs/model.md, *Thrust*)."""
+#: openMotor's skin-friction factor lambda_s [-] (its constant; docs/model.md Eq. 37).
+SKIN_FACTOR = 0.99
+
+
+@dataclass(frozen=True)
+class NozzleLosses:
+    """openMotor's nozzle losses (docs/model.md Eq. 37), restated here so that the validation
+    chamber stays independent of the package's physics (a test of it, not a copy of it):
+
+        C_F,adj = lambda_d lambda_t eta (lambda_s C_F + 1 - lambda_s)                  [-]
+        lambda_d = (1 + cos a)/2, a the divergent half-angle                          [-]
+        lambda_t = 0.99 - 0.0333 L_t/D_t for L_t/D_t <= 0.45, else 0.95                [-]
+        lambda_s = 0.99                                                               [-]
+
+    with D_t = 2 sqrt(A_t/pi) the current throat diameter [m]."""
+
+    half_angle_deg: float  # a [deg]
+    throat_length: float  # L_t [m]
+
+    def thrust_coefficient(self, cf_ideal, eta: float, A_t) -> np.ndarray:
+        """C_F,adj [-] from the ideal C_F [-], the efficiency eta [-] and the throat area A_t [m2]."""
+        lam_d = 0.5 * (1.0 + math.cos(math.radians(self.half_angle_deg)))
+        aspect = self.throat_length / (2.0 * np.sqrt(np.maximum(np.asarray(A_t, float), 1e-300) / math.pi))
+        lam_t = np.where(aspect > 0.45, 0.95, 0.99 - 0.0333 * aspect)
+        return lam_d * lam_t * eta * (SKIN_FACTOR * np.asarray(cf_ideal, float) + (1.0 - SKIN_FACTOR))
+
+
+def nozzle_losses(nozzle) -> NozzleLosses | None:
+    """The losses of a design's nozzle from its own fields: openMotor's for ``loss_model``
+    "openmotor" (a ``.ric`` design), None for C_F,eff = eta C_F (the YAML default)."""
+    if getattr(nozzle, "loss_model", "efficiency") != "openmotor":
+        return None
+    return NozzleLosses(half_angle_deg=float(nozzle.divergence_half_angle), throat_length=float(nozzle.throat_length))
+
+
+def load_cell(gamma: float, eta: float, A_e: float, p_aft, p, A_t, A_h, sign: float, p_a: float,
+              losses: NozzleLosses | None = None) -> np.ndarray:
+    """F = C_F,eff(A_e/A_t) p_aft A_t + sign C_F(1) p A_h [N] (docs/model.md, *Thrust*), with
+    C_F,eff = eta C_F, or openMotor's C_F,adj (:class:`NozzleLosses`, Eq. 37) when ``losses``."""
     A_t = np.asarray(A_t, float)
-    F = eta * thrust_coefficient(gamma, A_e / A_t, p_aft, p_a) * p_aft * A_t
+    cf = thrust_coefficient(gamma, A_e / A_t, p_aft, p_a)
+    cf_eff = eta * cf if losses is None else losses.thrust_coefficient(cf, eta, A_t)
+    F = cf_eff * p_aft * A_t
     if sign != 0.0:
         F = F + sign * thrust_coefficient(gamma, np.ones_like(A_t), p, p_a) * p * np.asarray(A_h, float)
     return np.where(np.asarray(p_aft) > p_a * 1.0001, F, 0.0)

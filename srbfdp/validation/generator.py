@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .ballistics import Chamber, erosive_alpha, integrate, load_cell, vdk
+from .ballistics import Chamber, erosive_alpha, integrate, load_cell, nozzle_losses, vdk
 from .grain import true_grain
 from .growth import HoleLaw, ThroatLaw
 from .sensors import Sensor, dropout_mask, measure, sample_times
@@ -123,8 +123,10 @@ def simulate_truth(motor, params: dict) -> dict:
     sign = 0.0
     if hole.family != "none":
         sign = motor.site(params["hole"]["site"]).axial_sign
+    # the design's own nozzle losses (openMotor's for a .ric), restated in .ballistics
     out["thrust"] = load_cell(prop.gamma, motor.nozzle.efficiency * params["eta_factor"], motor.nozzle.exit_area,
-                              out["p_aft"], out["p"], out["A_t"], out["A_h"], sign, motor.ambient_pressure)
+                              out["p_aft"], out["p"], out["A_t"], out["A_h"], sign, motor.ambient_pressure,
+                              losses=nozzle_losses(motor.nozzle))
     out["chamber"] = ch
     out["t_burn_design"] = t_burn
     return out
