@@ -460,6 +460,13 @@ def tables(sc: pd.DataFrame, meta: dict, figs: dict[str, str] | None = None) -> 
 FIGURES = ("pod", "reliability", "rank", "coverage")
 
 
+def _bars(y, lo, hi):
+    """Error-bar lengths below and above ``y`` from interval bounds (a Wilson bound can sit a rounding
+    error on the wrong side of a proportion of 0 or 1)."""
+    y, lo, hi = (np.asarray(v, dtype=float) for v in (y, lo, hi))
+    return [np.clip(y - lo, 0.0, None), np.clip(hi - y, 0.0, None)]
+
+
 def plots(sc: pd.DataFrame, folder: Path) -> dict[str, Path]:
     """Write the campaign's figures (PNG, matplotlib Agg) into ``folder``; return them by key.
 
@@ -505,7 +512,7 @@ def plots(sc: pd.DataFrame, folder: Path) -> dict[str, Path]:
             has = n > 0
             lo_w, hi_w = wilson(k, n)
             pod = np.divide(k, n, out=np.full(len(n), np.nan), where=has)
-            ax.errorbar(xm[has] * dx, pod[has], yerr=[pod[has] - lo_w[has], hi_w[has] - pod[has]], fmt="o-", color=c,
+            ax.errorbar(xm[has] * dx, pod[has], yerr=_bars(pod[has], lo_w[has], hi_w[has]), fmt="o-", color=c,
                         capsize=3, label=f"{name} ({int(g.sum())} firings)")
             ax.scatter(x_true[g], b["detected"].to_numpy(float)[g] + rng.uniform(-0.03, 0.03, int(g.sum())),
                        s=40, color=c, alpha=0.5, marker="|")
@@ -546,7 +553,7 @@ def plots(sc: pd.DataFrame, folder: Path) -> dict[str, Path]:
             has = n > 0
             lo_w, hi_w = wilson(k, n)
             f, pm = k[has] / n[has], sp[has] / n[has]
-            ax.errorbar(pm, f, yerr=[f - lo_w[has], hi_w[has] - f], fmt="o-", color=c, capsize=3, label=name)
+            ax.errorbar(pm, f, yerr=_bars(f, lo_w[has], hi_w[has]), fmt="o-", color=c, capsize=3, label=name)
             ax2.hist(p, bins=PROB_BINS, histtype="step", color=c)
         ax.plot([0, 1], [0, 1], "k--", lw=0.8, label="perfect reliability")
         ax.axhline(base, color="grey", ls=":", lw=0.8, label=f"observed breach fraction {base:.2f}")
@@ -571,7 +578,7 @@ def plots(sc: pd.DataFrame, folder: Path) -> dict[str, Path]:
             lo_w, hi_w = wilson(k, n)
             pos = xs - 0.4 + width * (i + 0.5)
             ax.bar(pos, k / n, width, color=c, alpha=0.75, label=f"{fam} ({n})")
-            ax.errorbar(pos, k / n, yerr=[k / n - lo_w, hi_w - k / n], fmt="none", ecolor="k", capsize=2, lw=0.8)
+            ax.errorbar(pos, k / n, yerr=_bars(k / n, lo_w, hi_w), fmt="none", ecolor="k", capsize=2, lw=0.8)
         ax.hlines(RANK_EXPECTED, xs - 0.45, xs + 0.45, colors="k", lw=2, label="honest: 5/45/45/5 %")
         ax.set_xticks(xs, [f"truth {lab}" for lab in RANK_LABELS])
         ax.set_ylabel("fraction of detected breaches [-]")

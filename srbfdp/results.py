@@ -122,7 +122,7 @@ class AnalysisResult:
     reconstruction: Reconstruction
     thrust: ThrustDecomposition
     breach: Breach
-    fault_mode: str  # nominal | case_breach | nozzle_anomaly | burn_area_anomaly | undetermined
+    fault_mode: str  # nominal | case_breach | nozzle_anomaly | case_breach+nozzle_anomaly | burn_area_anomaly | sensor_anomaly | undetermined
     fault_mode_reason: str
     ignition_s: float
     burnout_s: float

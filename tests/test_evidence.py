@@ -46,8 +46,9 @@ def test_a_step_and_growth_is_found_and_dated(t_on):
     assert abs(e.onset_s - t_on) < 0.2
 
 
-@pytest.mark.xfail(reason="issue 13: the hole's interior is not held non-negative, so a falling step can read "
-                          "as a hole that dips and recovers (the CUSUM confirmation guards the analysis)", strict=False)
+@pytest.mark.xfail(reason="issue 13: the hole is held open only softly (the product of its marginals at eleven "
+                          "points), so a falling step can still read as a hole; the analysis's both-ways and "
+                          "closing tests and the CUSUM confirmation guard the decision", strict=False)
 def test_a_falling_excess_is_not_a_hole():
     """A hole only opens: a change point toward less exit area is not a breach (the mirror image is)."""
     rng = np.random.default_rng(3)
@@ -110,3 +111,23 @@ def test_an_excursion_that_falls_back_is_decisive_both_ways():
     assert min(up.probability, down.probability) >= ev.DECISIVE, (up.probability, down.probability)
     assert _both_ways((None, up), (None, down)) is not None
     assert up.onset_s < 5.0 < down.onset_s
+
+
+def test_a_bump_closes_and_a_growing_hole_does_not():
+    """The second half of the analysis's test (srbfdp.diagnose.analysis._hole_closes): after its
+    largest value the fitted hole falls below half of it, or the data fall below their level before
+    the onset. A bump that rises and falls back closes; a hole that grows does not."""
+    from srbfdp.diagnose.analysis import _hole_closes
+
+    rng = np.random.default_rng(6)
+    base = _smooth_departure(rng, 0.03)
+    noise = NOISE * rng.standard_normal(N)
+    bump = base + 0.4 * np.exp(-0.5 * ((TB - 5.0) / 0.15) ** 2) + noise
+    e = ev.breach_evidence(TB, bump, WB, **_kw())
+    assert _hole_closes(e, (TB, bump, WB, {})) is not None
+
+    tau = np.clip((TB - 4.0) / (TB[-1] - 4.0), 0, None)
+    grow = base + np.where(TB >= 4.0, 0.01 + 0.1 * tau**2, 0.0) + noise
+    e = ev.breach_evidence(TB, grow, WB, **_kw())
+    assert e.probability > ev.DECISIVE
+    assert _hole_closes(e, (TB, grow, WB, {})) is None

@@ -158,3 +158,4 @@ def test_late_breach_is_detected(slice_runs):
 def test_breach_with_nozzle_anomaly_is_detected(slice_runs):
     _, r = slice_runs["breach_and_nozzle"]
     assert r.breach.detected
+    assert r.fault_mode == "case_breach+nozzle_anomaly", r.fault_mode_reason

@@ -252,8 +252,7 @@ def analyze_firing(
         reading = evidence.read_hole(t, rec0, motor, tb, xb, wb, kw, clean_until)
         rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
     if detected and both:
-        after = rec.active & (t >= ev[1].onset_s)
-        closes = _hole_closes(t, rec, after, block)
+        closes = _hole_closes(ev[1], ev[0])
         if closes:
             detected = False
             notes.append(f"the flow departs from the design curve decisively both up and down ({both}) and the hole read "
@@ -273,6 +272,12 @@ def analyze_firing(
                                            f"{options.delta:.0%} of the throat", chi2=fm.chi2)
             reading = evidence.read_hole(t, rec0, motor, tb, xb, wb, kw, None)
             rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
+    if detected and fm.mode == "nozzle_anomaly":
+        # both faults: the load cell's throat departs from the ablation law, and the hole read
+        # against that throat still holds the evidence of a breach
+        fm = replace(fm, mode="case_breach+nozzle_anomaly",
+                     reason=f"{fm.reason}; and a case breach beside it: the hole read against the throat the load "
+                            f"cell shows holds the evidence of a breach (probability {ev[1].probability:.3g})")
     hole = np.where(rec.active | (t > t[rec.active][-1] if rec.active.any() else False), rec.hole_area, 0.0)
     if rec.active.any():  # nothing is read before the chamber settled
         before = t < t[rec.active][0]
@@ -351,18 +356,28 @@ def _onset_estimate(ev: evidence.Evidence, det) -> evidence.Evidence:
     return ev
 
 
-def _hole_closes(t, rec, after, block_s: float) -> str | None:
-    """Why the hole read after the onset is not a hole that stays open, or None: its block means
-    fall, after their largest, below half of it (a hole's area does not shrink)."""
-    if after.sum() < 3:
-        return None
-    _, h = block_means(t, rec.hole_area, after, block_s)
-    if h.size < 3:
+def _hole_closes(ev, ev_inputs) -> str | None:
+    """Why the excess after the onset is not a hole that stays open, or None (a hole's area does not
+    shrink): the hole the evidence fits (E[h | x, H1], its growth family's shape, not the baseline's
+    extrapolation) falls after its largest value below half of it, or the data themselves (block
+    means x_b) fall after their largest value below their level just before the onset by more than
+    three block noises (what opened has closed)."""
+    tb, xb = ev_inputs[0], ev_inputs[1]
+    after = ev.block_time >= ev.onset_s
+    h = ev.hole_given_breach[after]
+    if h.size < 3 or not np.any(~after):
         return None
     i = int(np.argmax(h))
     low = float(np.min(h[i:]))
     if h[i] > 0 and low < 0.5 * h[i]:
-        return f"largest {h[i] * 1e6:.3g} mm2, then {low * 1e6:.3g} mm2"
+        return f"the fitted hole reaches {h[i]:.3g} of the throat, then {low:.3g}"
+    x = xb[after]
+    before = float(xb[~after][-1])
+    j = int(np.argmax(x))
+    x_low = float(np.min(x[j:]))
+    if x_low < before - 3.0 * ev.noise_sigma:
+        return (f"the excess over the throat rises to {x[j]:.3g} and falls to {x_low:.3g}, below its "
+                f"{before:.3g} before the onset")
     return None
 
 

@@ -225,7 +225,11 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
         if best is None or fit["score"] > best["score"]:
             best = dict(fit, K=K, amp=amp, length=length)
     K, L, sigma = best["K"], best["L"], best["sigma"]
-    Z, M, a, log_bc, log_b, prob = (best[k] for k in ("Z", "M", "a", "log_bc", "log_b", "prob"))
+    M, a, log_bc, log_b, prob = (best[k] for k in ("M", "a", "log_bc", "log_b", "prob"))
+    from scipy.linalg import solve_triangular
+
+    # C0^-1 Phi = L^-T W of the chosen covariance
+    Z = _solve_nonzero(L.T, best["W"], lower=False)
     wts = np.exp(log_bc - float(np.max(log_bc)))
     wts /= wts.sum()
     # onset posterior (summed over the families): median and 5-95 % at block resolution
@@ -235,7 +239,7 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     step = float(np.median(np.diff(tb)))
     onset, interval = q(0.5), (q(0.05) - step, q(0.95) + step)
     # hole given a breach, mixed over the onsets; the baseline E[f|x] = K C^-1 x under each
-    hole_j = np.einsum("bjk,jk->bj", Phi, a)  # (n, J)
+    hole_j = np.sum(Phi * a[None], axis=-1)  # (n, J)
     hole1 = hole_j @ wts
     r0 = _cho_solve(L, xb)
     f0 = K @ r0
@@ -245,10 +249,11 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     # posterior variance of f: K - K C0^-1 K under H0; under H1,j add back K C0^-1 Phi M Phi^T C0^-1 K
     KC = K @ _cho_solve(L, np.eye(n))
     var0 = np.clip(np.diag(K) - np.einsum("ij,ji->i", KC, K), 0.0, None)
-    U = np.einsum("bc,cjk->bjk", K, Z)  # K C0^-1 Phi, (n, J, 3)
-    add = np.einsum("bjk,jkl,bjl->bj", U, M, U) @ wts
+    U = (K @ Z.reshape(n, -1)).reshape(Z.shape)  # K C0^-1 Phi, (n, J, NCOL)
+    Uj = U.transpose(1, 0, 2)
+    add = np.sum(np.matmul(Uj, M) * Uj, axis=-1).T @ wts
     # spread of the mixture: f_j = f0 - K C0^-1 Phi_j a_j
-    dev = np.einsum("bjk,jk->bj", U, a)
+    dev = np.sum(U * a[None], axis=-1)
     f1_j_var = (dev**2) @ wts - (dev @ wts) ** 2
     var1 = var0 + add + np.clip(f1_j_var, 0.0, None)
     var = prob * var1 + (1 - prob) * var0 + prob * (1 - prob) * (f1 - f0) ** 2
@@ -265,6 +270,8 @@ def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: fl
     """The closed-form evidence of the module docstring for one baseline covariance ``K``; ``log_weight``
     the log of each candidate's prior weight relative to the uniform one; ``opened`` each candidate's
     (columns at CHECK_TAU, log prior probability of an open hole) of :func:`_open_region`."""
+    from scipy.linalg import solve_triangular
+
     n, J, _ = Phi.shape
     L = _chol(K, sigma)
     # the noise the evidence uses is at least the robust scatter of the data about the H0 baseline
@@ -275,29 +282,31 @@ def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: fl
     if rough > sigma:
         sigma = rough
         L = _chol(K, sigma)
-    r0 = _cho_solve(L, xb)
-    log_p0 = -0.5 * float(xb @ r0) - float(np.sum(np.log(np.diag(L)))) - 0.5 * n * np.log(2 * np.pi)
-    Z = _cho_solve(L, Phi.reshape(n, NCOL * J)).reshape(n, J, NCOL)  # C0^-1 Phi
-    A = np.einsum("bjk,bjl->jkl", Phi, Z)  # Phi^T C0^-1 Phi
-    b = np.einsum("bjk,b->jk", Z, xb)  # Phi^T C0^-1 x
+    # whitened by L^-1 (C0 = L L^T): Phi^T C0^-1 Phi = W^T W, one triangular solve instead of two
+    y = solve_triangular(L, xb, lower=True, check_finite=False)
+    log_p0 = -0.5 * float(y @ y) - float(np.sum(np.log(np.diag(L)))) - 0.5 * n * np.log(2 * np.pi)
+    W = _solve_nonzero(L, Phi, lower=True)
+    Wj = W.transpose(1, 0, 2)  # (J, n, NCOL): batched matrix products below, not einsum loops
+    A = np.matmul(Wj.transpose(0, 2, 1), Wj)  # Phi^T C0^-1 Phi, (J, NCOL, NCOL)
+    b = np.matmul(Wj.transpose(0, 2, 1), y)  # Phi^T C0^-1 x, (J, NCOL)
     s2 = HOLE_SCALE**2
     M = np.linalg.inv(A + np.eye(NCOL) / s2)
-    a = np.einsum("jkl,jl->jk", M, b)  # posterior hole coefficients per onset
+    a = np.matmul(M, b[..., None])[..., 0]  # posterior hole coefficients per candidate
     _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
     # a hole only opens: the prior is N(0, S) restricted to a hole >= 0 at CHECK_TAU, so the Bayes
     # factor takes the posterior probability of that region (the product of its marginals, an
     # approximation) over its prior probability
     checks, log_prior_open = opened
-    h_q = np.einsum("jqk,jk->jq", checks, a)
-    sd_q = np.sqrt(np.maximum(np.einsum("jqk,jkl,jql->jq", checks, M, checks), 1e-300))
+    h_q = np.matmul(checks, a[..., None])[..., 0]
+    sd_q = np.sqrt(np.maximum(np.sum(np.matmul(checks, M) * checks, axis=-1), 1e-300))
     log_region = np.sum(_log_ndtr(h_q / sd_q), axis=1) - log_prior_open
-    log_bc = -0.5 * logdet + 0.5 * np.einsum("jk,jk->j", b, a) + log_region + log_weight
+    log_bc = -0.5 * logdet + 0.5 * np.sum(b * a, axis=1) + log_region + log_weight
     c_max = float(np.max(log_bc))
     log_b = c_max + float(np.log(np.mean(np.exp(log_bc - c_max))))
     odds = np.log(prior / (1.0 - prior)) + log_b
     prob = float(1.0 / (1.0 + np.exp(-odds))) if odds > -700 else 0.0
     score = log_p0 + float(np.logaddexp(np.log1p(-prior), np.log(prior) + log_b))
-    return dict(L=L, sigma=sigma, Z=Z, M=M, a=a, log_bc=log_bc, log_b=log_b, prob=prob, score=score)
+    return dict(L=L, sigma=sigma, W=W, M=M, a=a, log_bc=log_bc, log_b=log_b, prob=prob, score=score)
 
 
 def _chol(K: np.ndarray, sigma: float) -> np.ndarray:
@@ -311,6 +320,18 @@ def _log_ndtr(z):
     from scipy.special import log_ndtr
 
     return log_ndtr(z)
+
+
+def _solve_nonzero(T: np.ndarray, B: np.ndarray, lower: bool) -> np.ndarray:
+    """T^-1 B for a triangular T and B (n, ...), solving only the columns of B that are not all zero
+    (the narrower hole families' padding: a third of the columns)."""
+    from scipy.linalg import solve_triangular
+
+    flat = B.reshape(B.shape[0], -1)
+    used = np.flatnonzero(np.any(flat != 0.0, axis=0))
+    out = np.zeros_like(flat)
+    out[:, used] = solve_triangular(T, flat[:, used], lower=lower, check_finite=False)
+    return out.reshape(B.shape)
 
 
 def _cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
