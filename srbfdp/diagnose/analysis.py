@@ -145,10 +145,10 @@ def analyze_firing(
         cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
         det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
-        ev = _evidence(t, rec, motor, block, level_sigma, 1.0, learned=baseline is not None)
-        return web_ref, level_sigma, rec, cal_sigma, det, ev
+        ev, ev_neg = _evidence_both(t, rec, motor, block, level_sigma, learned=baseline is not None)
+        return web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg
 
-    web_ref, level_sigma, rec, cal_sigma, det, ev = reconstruct_and_detect(calib)
+    web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(calib)
     early = [e for e in ((ev[1].onset_s if _found(ev) else None), (det.onset_s if det.detected else None))
              if e is not None and calib.window_s is not None and e < calib.window_s[1]]
     if early and not nominal and baseline is None and options.calibrate_until is None:
@@ -159,7 +159,7 @@ def analyze_firing(
                               source=f"self until {until:.3g} s (before the onset)", use_web=options.web_calibration)
         notes.append(f"the breach opened inside the default calibration window: calibrated again on the firing up to "
                      f"{until:.3g} s")
-        web_ref, level_sigma, rec, cal_sigma, det, ev = reconstruct_and_detect(calib)
+        web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(calib)
     if baseline is not None:
         past = rec.active & ((rec.web > baseline.web[-1]) | (rec.web < baseline.web[0]))
         if past.any():
@@ -174,9 +174,8 @@ def analyze_firing(
     # an overpressure (s_et below s_t) is an anomaly too: run the detector on the mirror image
     det_neg = onset.detect_onset(t, -rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
-    # the decision is the breach evidence (a change point against a smooth unknown baseline); the
-    # CUSUM stays as the alarm a sequential monitor would have raised
-    ev_neg = _evidence(t, rec, motor, block, level_sigma, -1.0, learned=baseline is not None)
+    # the decision is the breach evidence (a change point against a smooth unknown baseline, for an
+    # excess and, ev_neg, a deficit); the CUSUM stays as the alarm a sequential monitor would have raised
     # a throat or burning-area change that is smooth enough for the baseline to take may still be
     # seen by the CUSUM; it raises an anomaly for the fault mode (which needs the load cell to name
     # a nozzle anomaly), never a breach by itself
@@ -331,6 +330,18 @@ def analyze_firing(
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
+
+
+def _evidence_both(t, rec, motor: Motor, block: float, level_sigma: float, learned: bool = False):
+    """(_evidence for the excess, for the deficit) from one pass (:func:`.evidence.breach_evidence` with
+    both signs: the baseline covariance does not depend on the sign); (None, None) with too few blocks."""
+    plus = evidence.block_inputs(t, rec, motor, block, level_sigma, 1.0, 0.0, learned)
+    minus = evidence.block_inputs(t, rec, motor, block, level_sigma, -1.0, 0.0, learned)
+    tb, xb, wb, kw = plus
+    pair = evidence.breach_evidence(tb, xb, wb, signs=(1.0, -1.0), **kw)
+    if pair is None:
+        return None, None
+    return (plus, pair[0]), (minus, pair[1])
 
 
 def _evidence(t, rec, motor: Motor, block: float, level_sigma: float, sign: float, extra_shape: float = 0.0,

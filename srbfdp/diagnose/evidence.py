@@ -180,7 +180,7 @@ def _candidates(tb: np.ndarray, onsets: np.ndarray, span: float) -> np.ndarray:
 
 
 def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape_sigma, end_sigma,
-                    end_length: float, prior: float = PRIOR_BREACH) -> Evidence | None:
+                    end_length: float, prior: float = PRIOR_BREACH, signs=None):
     """The posterior of the module docstring.
 
     Parameters
@@ -196,7 +196,13 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     end_length : float
         Correlation length of the web-end term, fraction of the web [-].
 
-    Returns None when there are too few blocks to weigh anything.
+    signs : tuple of float, optional
+        With ``(1, -1)``: the evidence for ``x`` and for ``-x`` (an excess and a deficit), a tuple,
+        from one pass over the algebra both share (the baseline covariance does not depend on the
+        sign, so the Cholesky factors and the whitened hole columns are computed once).
+
+    Returns an Evidence (a tuple of them with ``signs``), or None when there are too few blocks to
+    weigh anything.
     """
     tb = np.asarray(tb, dtype=float)
     xb = np.asarray(xb, dtype=float)
@@ -217,17 +223,25 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     # grid of the shape error's size and correlation length, scored by the marginal likelihood of
     # the whole model (H0 and H1 mixed by the prior), so a real grain rougher than the design says
     # widens the baseline while a hole, which H1 explains, does not
-    best = None
+    single = signs is None
+    signs = (1.0,) if single else tuple(float(v) for v in signs)
+    best: list = [None] * len(signs)
     for amp, length in HYPER_GRID:
         K = baseline_covariance(wb, level_sigma, amp * np.asarray(shape_sigma, dtype=float), end_sigma, end_length,
                                 length)
-        fit = _fit(K, max(float(noise_sigma), 1e-6), xb, Phi, prior, log_weight, opened)
-        if best is None or fit["score"] > best["score"]:
-            best = dict(fit, K=K, amp=amp, length=length)
+        fits = _fit(K, max(float(noise_sigma), 1e-6), xb, Phi, prior, log_weight, opened, signs)
+        for i, fit in enumerate(fits):
+            if best[i] is None or fit["score"] > best[i]["score"]:
+                best[i] = dict(fit, K=K, amp=amp, length=length)
+    out = tuple(_posterior(sg * xb, b, tb, wb, onsets, Phi, prior, span) for sg, b in zip(signs, best))
+    return out[0] if single else out
+
+
+def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float, span: float) -> Evidence:
+    """The Evidence of one sign from its chosen fit ``best`` of :func:`_fit` (``xb`` of that sign)."""
+    n, J = xb.size, onsets.size
     K, L, sigma = best["K"], best["L"], best["sigma"]
     M, a, log_bc, log_b, prob = (best[k] for k in ("M", "a", "log_bc", "log_b", "prob"))
-    from scipy.linalg import solve_triangular
-
     # C0^-1 Phi = L^-T W of the chosen covariance
     Z = _solve_nonzero(L.T, best["W"], lower=False)
     wts = np.exp(log_bc - float(np.max(log_bc)))
@@ -266,47 +280,54 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     )
 
 
-def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: float, log_weight, opened) -> dict:
-    """The closed-form evidence of the module docstring for one baseline covariance ``K``; ``log_weight``
-    the log of each candidate's prior weight relative to the uniform one; ``opened`` each candidate's
-    (columns at CHECK_TAU, log prior probability of an open hole) of :func:`_open_region`."""
+def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: float, log_weight, opened,
+         signs=(1.0,)) -> list[dict]:
+    """The closed-form evidence of the module docstring for one baseline covariance ``K``, for each
+    sign in ``signs`` (the data ``sign * xb``); ``log_weight`` the log of each candidate's prior
+    weight relative to the uniform one; ``opened`` each candidate's (columns at CHECK_TAU, log prior
+    probability of an open hole) of :func:`_open_region`. Everything but the data's sign is shared."""
     from scipy.linalg import solve_triangular
 
     n, J, _ = Phi.shape
     L = _chol(K, sigma)
     # the noise the evidence uses is at least the robust scatter of the data about the H0 baseline
-    # (x - E[f | x] = sigma^2 C0^-1 x): a trace rougher than the block noise says (real grains, a
-    # sensor's wander) must not read as a change point
+    # (x - E[f | x] = sigma^2 C0^-1 x, the same for either sign): a trace rougher than the block
+    # noise says (real grains, a sensor's wander) must not read as a change point
     resid = sigma**2 * _cho_solve(L, xb)
     rough = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
     if rough > sigma:
         sigma = rough
         L = _chol(K, sigma)
     # whitened by L^-1 (C0 = L L^T): Phi^T C0^-1 Phi = W^T W, one triangular solve instead of two
-    y = solve_triangular(L, xb, lower=True, check_finite=False)
-    log_p0 = -0.5 * float(y @ y) - float(np.sum(np.log(np.diag(L)))) - 0.5 * n * np.log(2 * np.pi)
+    y1 = solve_triangular(L, xb, lower=True, check_finite=False)
+    log_p0 = -0.5 * float(y1 @ y1) - float(np.sum(np.log(np.diag(L)))) - 0.5 * n * np.log(2 * np.pi)
     W = _solve_nonzero(L, Phi, lower=True)
     Wj = W.transpose(1, 0, 2)  # (J, n, NCOL): batched matrix products below, not einsum loops
     A = np.matmul(Wj.transpose(0, 2, 1), Wj)  # Phi^T C0^-1 Phi, (J, NCOL, NCOL)
-    b = np.matmul(Wj.transpose(0, 2, 1), y)  # Phi^T C0^-1 x, (J, NCOL)
+    b1 = np.matmul(Wj.transpose(0, 2, 1), y1)  # Phi^T C0^-1 x, (J, NCOL)
     s2 = HOLE_SCALE**2
     M = np.linalg.inv(A + np.eye(NCOL) / s2)
-    a = np.matmul(M, b[..., None])[..., 0]  # posterior hole coefficients per candidate
+    a1 = np.matmul(M, b1[..., None])[..., 0]  # posterior hole coefficients per candidate
     _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
     # a hole only opens: the prior is N(0, S) restricted to a hole >= 0 at CHECK_TAU, so the Bayes
     # factor takes the posterior probability of that region (the product of its marginals, an
     # approximation) over its prior probability
     checks, log_prior_open = opened
-    h_q = np.matmul(checks, a[..., None])[..., 0]
+    h_q1 = np.matmul(checks, a1[..., None])[..., 0]
     sd_q = np.sqrt(np.maximum(np.sum(np.matmul(checks, M) * checks, axis=-1), 1e-300))
-    log_region = np.sum(_log_ndtr(h_q / sd_q), axis=1) - log_prior_open
-    log_bc = -0.5 * logdet + 0.5 * np.sum(b * a, axis=1) + log_region + log_weight
-    c_max = float(np.max(log_bc))
-    log_b = c_max + float(np.log(np.mean(np.exp(log_bc - c_max))))
-    odds = np.log(prior / (1.0 - prior)) + log_b
-    prob = float(1.0 / (1.0 + np.exp(-odds))) if odds > -700 else 0.0
-    score = log_p0 + float(np.logaddexp(np.log1p(-prior), np.log(prior) + log_b))
-    return dict(L=L, sigma=sigma, W=W, M=M, a=a, log_bc=log_bc, log_b=log_b, prob=prob, score=score)
+    quad = 0.5 * np.sum(b1 * a1, axis=1)  # the same for -x
+    out = []
+    for sg in signs:
+        a = sg * a1
+        log_region = np.sum(_log_ndtr(sg * h_q1 / sd_q), axis=1) - log_prior_open
+        log_bc = -0.5 * logdet + quad + log_region + log_weight
+        c_max = float(np.max(log_bc))
+        log_b = c_max + float(np.log(np.mean(np.exp(log_bc - c_max))))
+        odds = np.log(prior / (1.0 - prior)) + log_b
+        prob = float(1.0 / (1.0 + np.exp(-odds))) if odds > -700 else 0.0
+        score = log_p0 + float(np.logaddexp(np.log1p(-prior), np.log(prior) + log_b))
+        out.append(dict(L=L, sigma=sigma, W=W, M=M, a=a, log_bc=log_bc, log_b=log_b, prob=prob, score=score))
+    return out
 
 
 def _chol(K: np.ndarray, sigma: float) -> np.ndarray:
