@@ -254,7 +254,7 @@ def analyze_firing(
         closes = _hole_closes(ev[1], ev[0])
         if closes:
             detected = False
-            notes.append(f"the flow departs from the design curve decisively both up and down ({both}) and the hole read "
+            notes.append(f"the flow departs from the design curve decisively both up and down ({both}) and the excess "
                          f"falls back ({closes}): a hole does not close, so it is not read as a breach")
             fm = faultmode.FaultModeResult("nominal", "the excess over the nominal throat rises and falls back: not a hole "
                                            "(a hole does not close)", chi2=fm.chi2)
@@ -373,7 +373,7 @@ def _hole_closes(ev, ev_inputs) -> str | None:
     extrapolation) falls after its largest value below half of it, or the data themselves (block
     means x_b) fall after their largest value below their level just before the onset by more than
     three block noises (what opened has closed)."""
-    tb, xb = ev_inputs[0], ev_inputs[1]
+    xb = ev_inputs[1]
     after = ev.block_time >= ev.onset_s
     h = ev.hole_given_breach[after]
     if h.size < 3 or not np.any(~after):
