@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import FiringFileError, OptionError
 from ..model.trace import trace_state
 from ..motor import FaultSite, Motor
-from ..numerics.sampling import block_means, decimate, savgol_smooth, uniform_step
+from ..numerics.sampling import decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
 from . import calibration as cal
@@ -334,14 +334,13 @@ def analyze_firing(
 
 def _evidence_both(t, rec, motor: Motor, block: float, level_sigma: float, learned: bool = False):
     """(_evidence for the excess, for the deficit) from one pass (:func:`.evidence.breach_evidence` with
-    both signs: the baseline covariance does not depend on the sign); (None, None) with too few blocks."""
-    plus = evidence.block_inputs(t, rec, motor, block, level_sigma, 1.0, 0.0, learned)
-    minus = evidence.block_inputs(t, rec, motor, block, level_sigma, -1.0, 0.0, learned)
-    tb, xb, wb, kw = plus
+    both signs: the baseline covariance does not depend on the sign, so the deficit's inputs are the
+    excess's with the data negated); (None, None) with too few blocks."""
+    tb, xb, wb, kw = plus = evidence.block_inputs(t, rec, motor, block, level_sigma, 1.0, 0.0, learned)
     pair = evidence.breach_evidence(tb, xb, wb, signs=(1.0, -1.0), **kw)
     if pair is None:
         return None, None
-    return (plus, pair[0]), (minus, pair[1])
+    return (plus, pair[0]), ((tb, -xb, wb, kw), pair[1])
 
 
 def _evidence(t, rec, motor: Motor, block: float, level_sigma: float, sign: float, extra_shape: float = 0.0,

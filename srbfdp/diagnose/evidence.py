@@ -148,7 +148,7 @@ def web_template(wb, motor) -> np.ndarray:
     return np.clip(np.interp(np.asarray(wb) * w, grid, g), -20.0, 20.0)
 
 
-def _hole_columns(tb: np.ndarray, onsets: np.ndarray, span: float, family=HOLE_FAMILIES[0]) -> np.ndarray:
+def _hole_columns(tb: np.ndarray, onsets: np.ndarray, family=HOLE_FAMILIES[0]) -> np.ndarray:
     """Phi[b, c, k]: the hole columns of one ``family`` for every onset candidate c: the step
     [t >= t_c] and the family's growth columns (each 1 - k or 1 at the last block), zero-padded to
     NCOL (a zero column changes no Bayes factor)."""
@@ -169,14 +169,14 @@ def _open_region(family) -> tuple[np.ndarray, float]:
 
     The prior probability under a ~ N(0, s^2 I) does not depend on s; it is a Monte Carlo estimate
     (fixed seed, 2e5 draws: +-1 % relative for a probability of 0.1)."""
-    cols = _hole_columns(CHECK_TAU, np.array([0.0]), 1.0, family)[:, 0, :]
+    cols = _hole_columns(CHECK_TAU, np.array([0.0]), family)[:, 0, :]
     draws = np.random.default_rng(20260421).standard_normal((200_000, NCOL)) @ cols.T
     return cols, float(np.log(np.mean(np.all(draws >= 0.0, axis=1))))
 
 
-def _candidates(tb: np.ndarray, onsets: np.ndarray, span: float) -> np.ndarray:
+def _candidates(tb: np.ndarray, onsets: np.ndarray) -> np.ndarray:
     """Phi[b, c, k] for every (family, onset) candidate c, family-major (J onsets per family)."""
-    return np.concatenate([_hole_columns(tb, onsets, span, fam) for fam in HOLE_FAMILIES], axis=1)
+    return np.concatenate([_hole_columns(tb, onsets, fam) for fam in HOLE_FAMILIES], axis=1)
 
 
 def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape_sigma, end_sigma,
@@ -211,9 +211,8 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     if n < 2 * EDGE_BLOCKS + 4:
         return None
     onsets = tb[EDGE_BLOCKS: n - EDGE_BLOCKS]
-    span = max(tb[-1] - tb[0], 1e-9)
     J = onsets.size
-    Phi = _candidates(tb, onsets, span)  # (n, F J, NCOL), F families
+    Phi = _candidates(tb, onsets)  # (n, F J, NCOL), F families
     # the mean over the candidates weighs each family by its prior weight
     log_weight = np.repeat(np.log(len(HOLE_FAMILIES) * np.asarray(FAMILY_WEIGHTS)), J)
     regions = [_open_region(fam) for fam in HOLE_FAMILIES]
@@ -233,11 +232,11 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
         for i, fit in enumerate(fits):
             if best[i] is None or fit["score"] > best[i]["score"]:
                 best[i] = dict(fit, K=K, amp=amp, length=length)
-    out = tuple(_posterior(sg * xb, b, tb, wb, onsets, Phi, prior, span) for sg, b in zip(signs, best))
+    out = tuple(_posterior(sg * xb, b, tb, wb, onsets, Phi, prior) for sg, b in zip(signs, best))
     return out[0] if single else out
 
 
-def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float, span: float) -> Evidence:
+def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float) -> Evidence:
     """The Evidence of one sign from its chosen fit ``best`` of :func:`_fit` (``xb`` of that sign)."""
     n, J = xb.size, onsets.size
     K, L, sigma = best["K"], best["L"], best["sigma"]
@@ -271,7 +270,7 @@ def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float, span: float) -
     f1_j_var = (dev**2) @ wts - (dev @ wts) ** 2
     var1 = var0 + add + np.clip(f1_j_var, 0.0, None)
     var = prob * var1 + (1 - prob) * var0 + prob * (1 - prob) * (f1 - f0) ** 2
-    limit = _detection_limit(tb, wb, L, span, prior)
+    limit = _detection_limit(tb, wb, L, prior)
     return Evidence(
         probability=prob, log_bayes_factor=log_b, onset_s=onset if prob > 0 else None,
         onset_interval_s=interval, block_time=tb, baseline=f, baseline_sd=np.sqrt(var),
@@ -362,7 +361,7 @@ def _cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     return solve_triangular(L.T, y, lower=False, check_finite=False)
 
 
-def _detection_limit(tb, wb, L, span: float, prior: float) -> dict[str, float]:
+def _detection_limit(tb, wb, L, prior: float) -> dict[str, float]:
     """The smallest final hole [-] whose expected evidence reaches the decision, per onset web fraction.
 
     For a hole growing linearly from zero at the onset to A at the last block, x = A phi, the
@@ -381,7 +380,7 @@ def _detection_limit(tb, wb, L, span: float, prior: float) -> dict[str, float]:
         if i >= wb.size - 2:
             continue
         t_c = tb[i]
-        Phi = _hole_columns(tb, np.array([t_c]), span)[:, 0, :]
+        Phi = _hole_columns(tb, np.array([t_c]))[:, 0, :]
         phi = Phi[:, 1] / max(Phi[-1, 1], 1e-12)
         Z = _cho_solve(L, Phi)
         A = Phi.T @ Z
