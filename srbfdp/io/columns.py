@@ -108,7 +108,7 @@ def match_columns(
     """Like :func:`find_columns`, also returning human-readable notes on the choices made.
 
     Two or more columns that fit a role equally well are an error that names them and the
-    ``--<role>-col`` option, unless ``frame`` (the table, a DataFrame) shows that they hold the
+    ``--<role>-col`` option, unless ``frame`` (the table: a DataFrame, or :class:`.tables.Columns`) shows that they hold the
     same channel in different units (``Pressure (psi)`` and ``Pressure (MPa)`` of one
     transducer, a time base in ms and in s): then the one with fewest missing values is used.
     """
@@ -216,17 +216,25 @@ SAME_CHANNEL_TOL = 1e-3
 
 
 def _si_values(frame, col: str, unit: str | None, role: str):
+    """Column ``col`` of ``frame`` (a pandas DataFrame or :class:`.tables.Columns` of numpy arrays)
+    in SI, a copy, NaN where not a finite number; None when the column is not numbers."""
     import numpy as np
-    import pandas as pd
 
     s = frame[col]
-    if isinstance(s, pd.DataFrame):
-        s = s.iloc[:, 0]
-    if pd.api.types.is_bool_dtype(s) or not (
-        pd.api.types.is_numeric_dtype(s) or pd.api.types.is_object_dtype(s) or pd.api.types.is_string_dtype(s)
-    ):
-        return None
-    x = np.array(pd.to_numeric(s, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan))  # a copy
+    if isinstance(s, np.ndarray):  # numbers read by pyarrow: no pandas
+        if s.dtype.kind not in "iuf":
+            return None
+        x = np.array(s, dtype=np.float64)  # a copy
+    else:
+        import pandas as pd
+
+        if isinstance(s, pd.DataFrame):
+            s = s.iloc[:, 0]
+        if pd.api.types.is_bool_dtype(s) or not (
+            pd.api.types.is_numeric_dtype(s) or pd.api.types.is_object_dtype(s) or pd.api.types.is_string_dtype(s)
+        ):
+            return None
+        x = np.array(pd.to_numeric(s, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan))  # a copy
     if unit is not None:
         try:
             scale, offset = conversion(unit, ROLE_DIMENSION[role])

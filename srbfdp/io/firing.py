@@ -31,7 +31,7 @@ from ..numerics.sampling import robust_peak
 from ..units import ROLE_DIMENSION, unit_guesses
 from .columns import GAUGE_UNITS, find_columns, match_columns
 from .formats import read_any_table
-from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, numeric_column, to_si_values
+from .tables import CSV_SUFFIXES, PARQUET_SUFFIXES, Columns, numeric_column, to_si_values
 
 from .cleaning import (
     hampel_spikes,
@@ -187,9 +187,9 @@ def read_firing(
     pick_over = {k: v for k, v in overrides.items() if k.endswith("_col") and not (thrust_path and k == "thrust_col")}
     table, tnotes = read_any_table(path, sheet=sheet, columns=_projection(pick_over, given=given))
     notes += tnotes
-    if len(table.frame) < MIN_SAMPLES:
+    if table.rows < MIN_SAMPLES:
         raise FiringFileError(
-            f"only {len(table.frame)} data rows; a firing needs at least {MIN_SAMPLES} samples",
+            f"only {table.rows} data rows; a firing needs at least {MIN_SAMPLES} samples",
             source=src,
         )
     main_roles = ("time", "pressure") if thrust_path is not None else ("time", "pressure", "thrust")
@@ -203,11 +203,11 @@ def read_firing(
     for role, cols in sets.items():  # the first member stands for the set in the detection of the others
         main_over[f"{role}_col"] = cols[0]
     mapping, cnotes = match_columns(table.names, main_over, source=src, roles=main_roles,
-                                    frame=table.frame, required=("pressure",) if rate is not None else ("time", "pressure"))
+                                    frame=table.data, required=("pressure",) if rate is not None else ("time", "pressure"))
     notes += cnotes
 
     if rate is not None:
-        t, rows, tcol, tunit = _time_from_rate(rate, len(table.frame), notes)
+        t, rows, tcol, tunit = _time_from_rate(rate, table.rows, notes)
     else:
         tcol, tunit = mapping["time"]
         t, rows, tunit = clean_time(table, tcol, tunit, notes)
@@ -215,12 +215,22 @@ def read_firing(
     assumed: set[str] = set()  # roles whose unit the header did not name
     units = {"time": _unit_notes("time", tcol, tunit, notes, assumed)}
 
-    ctx = (table, t, rows, despike, notes, assumed, overrides, src)
+    members = {role: _members(role, mapping, sets, overrides) for role in ("pressure", "thrust")
+               if role in mapping and (role == "pressure" or thrust_path is None)}
+    # a column read for one channel only is the reader's to convert in place (no second copy)
+    used = [tcol] + [c for ms in members.values() for c, _ in ms]
+    if isinstance(table.data, Columns):
+        shared = {c for c in used if used.count(c) > 1}
+        if tcol not in shared:
+            table.data.drop(tcol)  # its array is t now, or converted into t
+    else:
+        shared = set(used)  # a pandas frame's arrays are the frame's: never written
+    ctx = (table, t, rows, despike, notes, assumed, overrides, src, shared)
     gauge = (pressure_gauge, ambient_pressure)
-    pchans = [_read_channel("pressure", c, u, ctx, gauge) for c, u in _members("pressure", mapping, sets, overrides)]
+    pchans = [_read_channel("pressure", c, u, ctx, gauge) for c, u in members["pressure"]]
     fchans = []
-    if thrust_path is None and "thrust" in mapping:
-        fchans = [_read_channel("thrust", c, u, ctx, gauge) for c, u in _members("thrust", mapping, sets, overrides)]
+    if "thrust" in members:
+        fchans = [_read_channel("thrust", c, u, ctx, gauge) for c, u in members["thrust"]]
     del table, ctx, rows  # the file's columns are read: free them before the health checks
     p, f, flags, redundant = _fuse_sets(t, pchans, fchans, ambient_pressure, notes)
     spikes, dropouts = {}, {}
@@ -323,43 +333,54 @@ def _members(role, mapping, sets, overrides) -> list[tuple[str, str | None]]:
 def _read_channel(role, col, unit, ctx, gauge) -> dict:
     """One channel read, converted to SI and cleaned like any single channel: unit, gauge (pressure),
     NaN gaps, spikes, the magnitude bound."""
-    table, t, rows, despike, notes, assumed, overrides, src = ctx
+    table, t, rows, despike, notes, assumed, overrides, src, shared = ctx
     raw, _ = numeric_column(table, col)
-    dropouts = int(np.count_nonzero(~np.isfinite(raw[rows])))
-    x = to_si_values(raw, unit, role)
+    kept = raw if rows is None else raw[rows]
+    dropouts = int(kept.size - np.count_nonzero(np.isfinite(kept)))
+    del kept
+    own = col not in shared  # the table's array, or a copy of it, used by this channel alone
+    if own:
+        table.data.drop(col)
+    x = to_si_values(raw, unit, role, inplace=own)
+    own = own or x is not raw
+    del raw
     unit_read = _unit_notes(role, col, unit, notes, assumed)
     if role == "pressure":
         pressure_gauge, ambient = gauge
         header_gauge = unit is not None and unit.strip().lower() in GAUGE_UNITS
         if header_gauge or pressure_gauge:
-            x = x + ambient
+            x = np.add(x, ambient, out=x) if own and x.flags.writeable else x + ambient
             why = f"unit {unit!r}" if header_gauge else "--pressure-gauge"
             notes.append(f"pressure: gauge readings ({why}); added ambient {ambient:g} Pa")
     x, flags = clean_channel(table, col, x, t, rows, role, notes)
-    hampel = hampel_spikes(x)
+    hampel = hampel_spikes(x, median=despike)  # the rolling median only to replace spikes with
     x, flags = find_spikes(x, flags, role, col, despike, notes, found=hampel)
+    spikes = int(hampel[0].sum())
+    del hampel
     peak = _check_magnitude(x, role, col, unit, overrides, src)
-    return {"col": col, "unit": unit_read, "x": x, "flags": flags, "spikes": int(hampel[0].sum()),
+    return {"col": col, "unit": unit_read, "x": x, "flags": flags, "spikes": spikes,
             "dropouts": dropouts, "used": True, "peak": peak}
 
 
 def _fuse_sets(t, pchans, fchans, ambient, notes):
     """(pressure, thrust, flags, redundant sets): a role of one channel as read, a redundant one fused
     (:func:`.redundant.combine`); the members left out get ``used`` False and their flags drop out."""
+    from ..numerics.fusion import median_rows
     from .redundant import combine
 
     out, redundant = {}, []
+    stacks = {role: _stack(chans) for role, chans in (("pressure", pchans), ("thrust", fchans)) if len(chans) >= 2}
     for role, chans in (("pressure", pchans), ("thrust", fchans)):
         if len(chans) < 2:
             out[role] = chans[0]["x"] if chans else None
             continue
-        if role == "pressure":
-            partner = None if not fchans else np.median(np.vstack([c["x"] for c in fchans]), axis=0)
+        if role == "pressure":  # the thrust as the pressure's witness: the load cells' median (read only)
+            partner = None if not fchans else median_rows(stacks["thrust"]) if len(fchans) > 1 else fchans[0]["x"]
             extra = {}
         else:
             partner = out["pressure"]
             extra = {"pressure": out["pressure"]}
-        x, red, rnotes = combine(role, t, [c["col"] for c in chans], [c["x"] for c in chans], ambient=ambient,
+        x, red, rnotes = combine(role, t, [c["col"] for c in chans], stacks.pop(role), ambient=ambient,
                                  spikes=[c["spikes"] for c in chans], dropouts=[c["dropouts"] for c in chans],
                                  partner=partner, **extra)
         for c, rc in zip(chans, red.channels):
@@ -374,12 +395,22 @@ def _fuse_sets(t, pchans, fchans, ambient, notes):
     return out["pressure"], out["thrust"], flags, tuple(redundant)
 
 
+def _stack(chans) -> np.ndarray:
+    """The channels' values as one (channels, samples) array, each channel's ``x`` then a row of it:
+    the set is held once, not as its channels and their stacked copy."""
+    x = np.empty((len(chans), chans[0]["x"].size))
+    for k, c in enumerate(chans):
+        x[k] = c["x"]
+        c["x"] = x[k]  # the channel's own array goes with its last reference
+    return x
+
+
 def _time_from_rate(rate, n: int, notes: list[str]):
     """Time of a file with no time column: ``t_i = i / rate`` [s]."""
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise OptionError(f"the sampling rate must be a finite number > 0 Hz, got {rate!r}", field="--rate")
     notes.append(f"time: built from --rate {rate:g} Hz (t = i / rate); no time column read")
-    return np.arange(n, dtype=np.float64) / float(rate), np.arange(n), "(--rate)", "s"
+    return np.arange(n, dtype=np.float64) / float(rate), None, "(--rate)", "s"
 
 
 def apply_quality(t, p, f, flags, columns, ambient, spikes, dropouts, notes, src, redundant=(), pressure_peak=None):
@@ -481,7 +512,7 @@ def _thrust_from_file(thrust_path, overrides, t, p, flags, despike, notes, assum
     sub_table_notes = list(tnotes)
     mapping, cnotes = match_columns(
         table.names, over, source=src, roles=("time", "thrust"), required=("time", "thrust"),
-        frame=table.frame,
+        frame=table.data,
     )
     sub: list[str] = sub_table_notes + list(cnotes)
     tcol, tunit = mapping["time"]

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from ..errors import FiringFileError, OptionError, SrbfdpError
 from .eng import ENG_SUFFIXES, THRUST_ONLY, read_eng_table
-from .tables import NUMBER_PATTERN, CSV_SUFFIXES, PARQUET_SUFFIXES, read_table, RawTable
+from .tables import NUMBER_PATTERN, CSV_SUFFIXES, PARQUET_SUFFIXES, Columns, read_table, RawTable
 
 __all__ = ["COMPRESSED_SUFFIXES", "EXCEL_SUFFIXES", "read_any_table", "sniff"]
 
@@ -245,9 +245,9 @@ def read_any_table(path, what: str = "firing file", *, sheet=None, columns=None)
     ``s, psig, lbf``: :func:`.columns.units_row`) folded into the header names (``PT (psig)``)
     and dropped from the data; a header that names its own unit keeps it."""
     table, notes = _read_any_table(path, what, sheet=sheet, columns=columns)
-    frame = table.frame
-    if len(frame) < 2:
+    if table.rows < 2 or isinstance(table.data, Columns):  # numbers only: no units row (no pandas)
         return table, notes
+    frame = table.frame
     from .columns import split_header, units_row
 
     names = [str(c) for c in frame.columns]

@@ -145,12 +145,21 @@ def burn_window(t: np.ndarray, p: np.ndarray, peak: float | None = None) -> tupl
     """
     rest = float(np.percentile(p, 1.0))
     peak = robust_peak(p) if peak is None else peak
-    above = np.flatnonzero(p > rest + BURN_FRACTION * (peak - rest))
-    if above.size < 2:
+    above = p > rest + BURN_FRACTION * (peak - rest)
+    i0, i1 = _first_last(above)  # not the indices of every sample above: a long burn's are 8 bytes each
+    if i0 is None or i1 - i0 < 2:  # fewer than two samples above
         return 0, p.size, 0, rest
-    i0, i1 = int(above[0]), int(above[-1]) + 1
+    del above
     n_idle = int(np.argmax(p > rest + IDLE_FRACTION * (peak - rest)))
     return i0, i1, n_idle, rest
+
+
+def _first_last(mask: np.ndarray) -> tuple[int | None, int | None]:
+    """(first index where ``mask`` is True, last + 1), or (None, None) when it is nowhere."""
+    i0 = int(np.argmax(mask)) if mask.size else 0
+    if not mask.size or not mask[i0]:
+        return None, None
+    return i0, int(mask.size - np.argmax(mask[::-1]))
 
 
 def idle_after(t: np.ndarray, p: np.ndarray, i1: int, rest: float, peak: float | None = None) -> int:
@@ -160,9 +169,9 @@ def idle_after(t: np.ndarray, p: np.ndarray, i1: int, rest: float, peak: float |
     if i1 < 1 or i1 >= p.size:
         return int(p.size)
     peak = robust_peak(p) if peak is None else peak
-    above = np.flatnonzero(p[:i1] > rest + DRIFT_WINDOW_FRACTION * (peak - rest))
+    _, last = _first_last(p[:i1] > rest + DRIFT_WINDOW_FRACTION * (peak - rest))
     t_end = float(t[i1 - 1])
-    fall = t_end - float(t[above[-1]]) if above.size else 0.0
+    fall = t_end - float(t[last - 1]) if last is not None else 0.0
     return int(np.searchsorted(t, t_end + SETTLE_FALLS * fall, side="right"))
 
 
@@ -184,7 +193,8 @@ def _held(t, x, i0, i1):
     dur = float(seg_t[-1] - seg_t[0]) if seg.size > 1 else 0.0
     if dur <= 0:
         return float("nan"), float("nan"), float("nan"), 0
-    changes = int(np.count_nonzero(np.diff(seg)))
+    changes = sum(int(np.count_nonzero(np.diff(seg[a:a + _BLOCK + 1])))  # no full-length steps array
+                  for a in range(0, seg.size - 1, _BLOCK))
     rows = seg.size - 1
     return rows / dur, changes / dur, changes / rows, changes
 
@@ -201,6 +211,9 @@ def _clip(t, x, i0, i1, held_ratio):
             best = (n, float(level))
     return best
 
+
+#: samples per block of the passes over a channel's steps [-]: their temporaries stay a few MB
+_BLOCK = 1 << 18
 
 #: samples per block of the drift fit's sums [-]: the fit's temporaries stay a few MB whatever
 #: the record's length (a 12 M-row firing's full design matrix and its least-squares copy were 0.6 GB)

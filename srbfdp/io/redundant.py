@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..numerics.fusion import DRIFT_K, RATIO_TOLERANCE, attribute_pair, cross_check, fuse
+from ..numerics.fusion import DRIFT_K, RATIO_TOLERANCE, attribute_pair, cross_check, fuse, median_rows
 from ..numerics.sampling import robust_peak
 from .quality import (DRIFT_TOLERANCE, DRIFT_WINDOW_FRACTION, ChannelQuality, gain_trend, assess_channel,
                       burn_window, idle_after)
@@ -133,7 +133,8 @@ def combine(role: str, t: np.ndarray, columns: list[str], values: list[np.ndarra
     t : ndarray
         Time [s] of all channels (one table).
     columns, values : list
-        The channels' column names and SI values (pressure absolute [Pa], thrust [N]).
+        The channels' column names and SI values (pressure absolute [Pa], thrust [N]); ``values`` a
+        (channels, samples) float64 array is used as it is (no stacked copy).
     ambient : float
         Ambient pressure [Pa], an absolute pressure's rest level.
     spikes, dropouts : list of int
@@ -147,9 +148,13 @@ def combine(role: str, t: np.ndarray, columns: list[str], values: list[np.ndarra
     -------
     (fused values, RedundantSet, notes for the firing)
     """
-    x = np.vstack([np.asarray(v, np.float64) for v in values])
+    if isinstance(values, np.ndarray) and values.ndim == 2 and values.dtype == np.float64:
+        x = values
+    else:
+        x = np.vstack([np.asarray(v, np.float64) for v in values])
     zero = ambient if role == "pressure" else 0.0
-    win_src = np.median(x, axis=0) if role == "pressure" or pressure is None else np.asarray(pressure, np.float64)
+    med_all = median_rows(x) if role == "pressure" or pressure is None else None  # once, by blocks
+    win_src = med_all if med_all is not None else np.asarray(pressure, np.float64)
     peak = robust_peak(win_src)  # once, for both
     i0, i1, n_idle, rest = burn_window(t, win_src, peak)
     j_after = idle_after(t, win_src, i1, rest, peak)
@@ -169,12 +174,15 @@ def combine(role: str, t: np.ndarray, columns: list[str], values: list[np.ndarra
         return x[0], red, notes
     per = {k: {} for k in range(len(columns))}
     reference, witness = "none", None
+    xc = x if len(cand) == len(columns) else x[cand]  # all healthy: no gathered copy
+    med_c = (med_all if xc is x else median_rows(xc)) if role == "pressure" else None
     if role == "pressure" and failed_health:  # the burn of the channels left, not of a dead one's zeros
-        i0, i1, n_idle, rest = burn_window(t, np.median(x[cand], axis=0))
-    win, tau = _window(t, np.median(x[cand], axis=0) if role == "pressure" else win_src, i0, i1, rest)
+        i0, i1, n_idle, rest = burn_window(t, med_c)
+    win, tau = _window(t, med_c if role == "pressure" else win_src, i0, i1, rest)
+    del med_all, med_c
     used = list(cand)
     if len(cand) >= 2 and win.sum() >= 10:
-        chk = cross_check(x[cand], win, tau, zero)
+        chk = cross_check(xc, win, tau, zero)
         reference = chk.reference
         for j, k in enumerate(cand):
             per[k] = {"offset": float(chk.offset[j]), "drift": float(chk.drift[j]),
@@ -224,7 +232,8 @@ def combine(role: str, t: np.ndarray, columns: list[str], values: list[np.ndarra
                              f"{'other' if len(cand) == 2 else 'median'} throughout the burn, beyond the "
                              f"{RATIO_TOLERANCE:.0%} an axial pressure drop explains: an offset (calibration?); kept, "
                              "scaled to the median")
-    fz = fuse(x[used], win if win.any() else np.ones(t.size, bool), zero)
+    del xc
+    fz = fuse(x if len(used) == len(columns) else x[used], win if win.any() else np.ones(t.size, bool), zero)
     weights = dict(zip(used, fz.weights))
     scales = dict(zip(used, fz.scale))
     chans = tuple(RedundantChannel(c, health[k], finding[k], used=k in weights, weight=float(weights.get(k, 0.0)),

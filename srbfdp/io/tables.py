@@ -2,8 +2,13 @@
 
 The CSV dialect (separator, decimal comma, comment lines, encoding) is sniffed from the head of
 the file; a file that is not a table of numbers under a header line is a
-:class:`~srbfdp.errors.FiringFileError`. :class:`RawTable` keeps the frame with the file line of
+:class:`~srbfdp.errors.FiringFileError`. :class:`RawTable` keeps the table with the file line of
 its first data row, so that every later error can name the line.
+
+The common case (a Parquet file, or a plain CSV read by pyarrow, whose columns read are numbers)
+is held as :class:`Columns`, numpy arrays by name, and reaches the firing without pandas (its
+import is a tenth of a run); the rest (text cells, dates, Excel, semicolons) is a pandas frame,
+whose conversions give the row-naming errors.
 """
 
 from __future__ import annotations
@@ -32,19 +37,72 @@ PARQUET_SUFFIXES = {".parquet", ".pq"}
 NUMBER_PATTERN = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*$")
 
 
+class Columns:
+    """Numeric columns by name, each a 1-D numpy array of one length: a table without pandas.
+
+    Indexing by name gives the array itself (no copy); ``columns`` lists the names like a frame's.
+    """
+
+    __slots__ = ("_data", "nrows")
+
+    def __init__(self, data: dict[str, np.ndarray], nrows: int | None = None):
+        self._data = dict(data)
+        lengths = {a.shape[0] for a in self._data.values()}
+        if len(lengths) > 1:
+            raise ValueError(f"columns of different lengths {sorted(lengths)}")
+        self.nrows = int(nrows if nrows is not None else (lengths.pop() if lengths else 0))
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self._data)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._data[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._data
+
+    def __len__(self) -> int:  # rows, as len() of a frame
+        return self.nrows
+
+    def drop(self, name: str) -> None:
+        """Forget a column (the caller took its array over): its memory goes with the last reference."""
+        self._data.pop(name, None)
+
+    def to_frame(self) -> pd.DataFrame:
+        import pandas as pd
+
+        return pd.DataFrame(self._data, copy=False)
+
+
 @dataclass
 class RawTable:
-    frame: pd.DataFrame
+    #: the table: :class:`Columns` (numbers read by pyarrow) or a pandas DataFrame (anything else)
+    data: Columns | pd.DataFrame
     source: str
     first_line: int | None  # file line of the first data row (CSV), None for Parquet
-    #: every column name of the file (stripped) when ``frame`` holds only the columns picked to be
-    #: read (column projection); None: ``frame`` holds them all
+    #: every column name of the file (stripped) when ``data`` holds only the columns picked to be
+    #: read (column projection); None: ``data`` holds them all
     names_in_file: list[str] | None = None
+
+    @property
+    def frame(self) -> pd.DataFrame:
+        """The table as a pandas DataFrame (imports pandas; the reader itself uses ``data``)."""
+        return self.data.to_frame() if isinstance(self.data, Columns) else self.data
+
+    @property
+    def rows(self) -> int:
+        return len(self.data)
+
+    @property
+    def read_names(self) -> list[str]:
+        """The names of the columns read."""
+        return [str(c) for c in self.data.columns]
 
     @property
     def names(self) -> list[str]:
         """The column names of the file, read or not."""
-        return list(self.names_in_file) if self.names_in_file is not None else [str(c) for c in self.frame.columns]
+        return list(self.names_in_file) if self.names_in_file is not None else self.read_names
 
     def where(self, row: int) -> str:
         """Human-readable location of 0-based data row ``row``."""
@@ -202,11 +260,35 @@ def _read_csv_arrow(path: Path, src: str, opts: dict, columns) -> RawTable | Non
             if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)
                     or pa.types.is_null(field.type)):
                 return None
-        frame = table.to_pandas(split_blocks=True, self_destruct=True)
+        data = _arrow_columns(table)
     except Exception:  # ArrowInvalid for ragged rows, bad UTF-8, ...: the pandas path says why
         return None
-    frame.columns = [str(c).strip() for c in frame.columns]
-    return RawTable(frame, src, first_line=opts["skiprows"] + 2, names_in_file=None if picked is None else names)
+    return RawTable(data, src, first_line=opts["skiprows"] + 2, names_in_file=None if picked is None else names)
+
+
+def _arrow_columns(table) -> Columns:
+    """A pyarrow table of numbers as :class:`Columns`, one column at a time: each is copied out of
+    its chunks and its buffers dropped before the next (a whole ``to_numpy`` of the table holds it
+    twice). Nulls read as NaN, as ``to_pandas`` reads them; a column of nulls only is all NaN."""
+    import pyarrow as pa
+
+    n = table.num_rows
+    out = {}
+    for name in list(table.column_names):
+        col = table.column(name)
+        if pa.types.is_null(col.type):
+            arr = np.full(n, np.nan)
+        else:
+            arr = np.empty(n, dtype=np.float64 if col.null_count else col.type.to_pandas_dtype())
+            at = 0
+            for chunk in col.chunks:
+                _fill(arr[at:at + len(chunk)], chunk)
+                at += len(chunk)
+        out[str(name).strip()] = arr
+        del col
+        table = table.drop_columns([name])  # this column's buffers go now, not at the end
+    pa.default_memory_pool().release_unused()
+    return Columns(out, n)
 
 
 def _read_csv(path: Path, src: str, columns=None) -> RawTable:
@@ -284,20 +366,35 @@ def _parquet_projected(path: Path, src: str, columns) -> RawTable | None:
         picked = _pick(names, columns) or names  # all of them: still by pyarrow directly, no pandas pass
         read = [raw[names.index(n)] for n in picked]
         try:
-            if all(pa.types.is_floating(schema.field(c).type) for c in read):
-                frame = _float_columns(pf, read)
-            else:  # integers, times, booleans: as pandas converts them
-                frame = pf.read(columns=read, use_pandas_metadata=False).to_pandas(split_blocks=True, self_destruct=True)
+            if all(pa.types.is_floating(schema.field(c).type) or pa.types.is_integer(schema.field(c).type)
+                   for c in read):
+                return RawTable(_float_columns(pf, read), src, first_line=None, names_in_file=names)
+            # times, booleans, decimals: as pandas converts them
+            frame = pf.read(columns=read, use_pandas_metadata=False).to_pandas(split_blocks=True, self_destruct=True)
         except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for broken files
             raise _unreadable_parquet(exc, src) from None
     return _parquet_table(frame, src, names)
 
 
-def _float_columns(pf, read: list[str]):
-    """Float columns of a Parquet file as a frame over numpy arrays filled one row group at a time:
-    the columns' own size in memory plus one row group (reading the whole table first holds it
-    twice, the decoded row groups and their concatenation). Nulls read as NaN, like ``to_pandas``."""
-    import pandas as pd
+def _fill(out: np.ndarray, chunk) -> None:
+    """Copy a pyarrow array of numbers into ``out``, NaN where null (as ``to_pandas`` reads them),
+    from its buffers: pyarrow's own ``to_numpy`` imports pandas."""
+    k = len(chunk)
+    if k == 0:
+        return
+    validity, data = chunk.buffers()[:2]
+    dtype = np.dtype(chunk.type.to_pandas_dtype())
+    out[:] = np.frombuffer(data, dtype=dtype, count=k, offset=chunk.offset * dtype.itemsize)
+    if chunk.null_count:
+        bits = np.unpackbits(np.frombuffer(validity, np.uint8), count=chunk.offset + k, bitorder="little")
+        out[bits[chunk.offset:] == 0] = np.nan
+
+
+def _float_columns(pf, read: list[str]) -> Columns:
+    """Number columns of a Parquet file as numpy arrays filled one row group at a time: the
+    columns' own size in memory plus one row group (reading the whole table first holds it twice,
+    the decoded row groups and their concatenation). Nulls read as NaN and an integer column with
+    nulls as float64, like ``to_pandas``; the names are stripped."""
     import pyarrow as pa
 
     n = pf.metadata.num_rows
@@ -308,13 +405,20 @@ def _float_columns(pf, read: list[str]):
         group = pf.read_row_group(i, columns=read, use_pandas_metadata=False)
         k = group.num_rows
         for c in read:
-            out[c][at:at + k] = group.column(c).to_numpy()
+            col = group.column(c)
+            if col.null_count and out[c].dtype.kind in "iu":  # NaN needs floats: as pandas does
+                out[c] = out[c].astype(np.float64)
+            j = at
+            for chunk in col.chunks:
+                _fill(out[c][j:j + len(chunk)], chunk)
+                j += len(chunk)
+            del col
         at += k
         del group
     if at != n:
         raise ValueError(f"the row groups hold {at} rows, the footer says {n}")
     pa.default_memory_pool().release_unused()  # the row groups' buffers back to the system
-    return pd.DataFrame(out, copy=False)
+    return Columns({str(c).strip(): a for c, a in out.items()}, n)
 
 
 def _read_parquet(path: Path, src: str, columns=None) -> RawTable:
@@ -367,7 +471,7 @@ def read_table(path, what: str = "firing file", *, columns=None) -> RawTable:
             "header line such as 'time_s,pressure_Pa,thrust_N'",
             source=src,
         )
-    if len(table.frame) == 0:
+    if table.rows == 0:
         raise FiringFileError(
             f"the file has only a header ({names}) and no data rows", source=src
         )
@@ -375,10 +479,15 @@ def read_table(path, what: str = "firing file", *, columns=None) -> RawTable:
 
 
 def numeric_column(table: RawTable, col: str, *, time: bool = False) -> tuple[np.ndarray, str | None]:
-    """Column as float64 (NaN where empty); text cells are an error naming the row."""
+    """Column as float64 (NaN where empty); text cells are an error naming the row.
+
+    A column of :class:`Columns` in float64 comes back as the table's own array (no copy): a
+    caller that changes it in place owns it only once it has dropped it from the table."""
+    if isinstance(table.data, Columns):
+        return np.asarray(table.data[col], dtype=np.float64), None
     import pandas as pd
 
-    s = table.frame[col]
+    s = table.data[col]
     if isinstance(s, pd.DataFrame):  # duplicate header
         s = s.iloc[:, 0]
     if time and pd.api.types.is_datetime64_any_dtype(s):
@@ -411,11 +520,20 @@ def numeric_column(table: RawTable, col: str, *, time: bool = False) -> tuple[np
     return coerced.to_numpy(dtype=np.float64, na_value=np.nan), None
 
 
-def to_si_values(raw: np.ndarray, unit: str | None, role: str) -> np.ndarray:
-    """Values of a ``role`` column in ``unit`` to SI (``unit`` None: already SI)."""
+def to_si_values(raw: np.ndarray, unit: str | None, role: str, *, inplace: bool = False) -> np.ndarray:
+    """Values of a ``role`` column in ``unit`` to SI: ``x_SI = scale x + offset`` (``unit`` None or
+    an SI unit: ``raw`` itself). ``inplace``: ``raw`` is the caller's to overwrite (a float64
+    array): no second copy of the column; the same numbers either way."""
     if unit is None:
         return raw
     scale, offset = conversion(unit, ROLE_DIMENSION[role])
+    if scale == 1.0 and not offset:  # x * 1.0 is x, bit for bit: no copy of an SI column
+        return raw
+    if inplace and raw.dtype == np.float64 and raw.flags.writeable:
+        np.multiply(raw, scale, out=raw)
+        if offset:
+            np.add(raw, offset, out=raw)
+        return raw
     return raw * scale + offset if offset else raw * scale
 
 

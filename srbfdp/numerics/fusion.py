@@ -52,7 +52,25 @@ def noise_sigmas(x: np.ndarray) -> np.ndarray:
     x = np.atleast_2d(np.asarray(x, np.float64))
     if x.shape[1] < 3:
         return np.full(x.shape[0], np.nan)
-    return 1.4826 * np.median(np.abs(np.diff(x, 2, axis=1)), axis=1) / np.sqrt(6.0)
+    d2 = np.diff(x, 2, axis=1)
+    np.abs(d2, out=d2)  # d2 is ours: in place, and the median may sort it (no second copy)
+    return 1.4826 * np.median(d2, axis=1, overwrite_input=True) / np.sqrt(6.0)
+
+
+#: samples per block of the median across channels [-]
+MEDIAN_BLOCK = 1 << 16
+
+
+def median_rows(x: np.ndarray) -> np.ndarray:
+    """The median across the channels (rows) of ``x`` at each sample, ``np.median(x, axis=0)``,
+    block by block: the same numbers without ``np.median``'s copy of all of ``x``. [unit of x]"""
+    x = np.atleast_2d(np.asarray(x, np.float64))
+    if x.shape[0] == 1:
+        return x[0].copy()
+    out = np.empty(x.shape[1])
+    for a in range(0, x.shape[1], MEDIAN_BLOCK):
+        out[a:a + MEDIAN_BLOCK] = np.median(x[:, a:a + MEDIAN_BLOCK], axis=0)
+    return out
 
 
 @dataclass(frozen=True)
