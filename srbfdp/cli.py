@@ -264,7 +264,7 @@ def analyze(
             firing, motor_path=motor, out=out, force=force, method=method, calibrate_on=calibrate_on,
             calibrate_until=parse_time(calibrate_until, "--calibrate-until"), reader=reader, progress=stages,
             options_path=options, propellant_mass=_parse_quantity(propellant_mass, "mass", "--propellant-mass"),
-            plots=not no_plots,
+            plots=not no_plots, plot_process=True,
         )
     from .commands.display import print_analysis
 
@@ -600,8 +600,37 @@ def main(argv: list[str] | None = None) -> int:
     return rv if isinstance(rv, int) and not isinstance(rv, bool) else 0
 
 
+def _children_or_threads_left() -> bool:
+    """True when a worker process or a non-daemon thread is still alive: then the interpreter's
+    own shutdown must run (it joins them); a plain command has neither by the time it returns."""
+    import threading
+
+    mp = sys.modules.get("multiprocessing")
+    if mp is not None and mp.active_children():
+        return True
+    return any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())
+
+
 def run() -> None:
-    sys.exit(main())
+    """Console entry point (``srbfdp``): :func:`main`, then a fast exit.
+
+    Every file a command writes is closed and renamed into place before :func:`main` returns, so
+    what is left is the interpreter's teardown of its modules and arrays: 0.5-0.7 s after an
+    ``analyze`` with matplotlib, pandas and scipy loaded, a tenth of the whole run on a 1.2 M-row
+    firing. The streams are flushed and the process ends with ``os._exit``; when a worker process
+    or thread is still alive, or a profiler or tracer is attached, the normal exit runs instead.
+    """
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (``srbfdp ... | head``): nothing left to say
+            pass
+    if _children_or_threads_left() or sys.gettrace() is not None or sys.getprofile() is not None:
+        sys.exit(code)  # a profiler, coverage or a debugger writes its results at a normal exit
+    import os
+
+    os._exit(code)
 
 
 if __name__ == "__main__":

@@ -619,7 +619,7 @@ def test_page_shows_clipped_values_and_says_what_negative_means():
     r = _negative_nominal()
     s = analysis_summary(r)
     table = hole_area_table(r)
-    assert table["hole_area_lo_m2"].min() < -1.3e-3 and table["hole_area_m2"].iloc[-1] == pytest.approx(-600e-6), \
+    assert np.nanmin(table["hole_area_lo_m2"]) < -1.3e-3 and table["hole_area_m2"][-1] == pytest.approx(-600e-6), \
         "the table keeps the raw signed reconstruction"
     view = hole_area_view(s, table)
     assert view["threshold_m2"] == pytest.approx(22e-6) and view["held_m2"] == pytest.approx(-600e-6)

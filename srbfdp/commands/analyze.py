@@ -52,6 +52,7 @@ def analyze(
     inputs: Mapping[str, Any] | None = None,
     propellant_mass: float | None = None,
     plots: bool = True,
+    plot_process: bool = False,
 ) -> AnalyzeRun:
     """Read a firing and its design, analyse it and write its report folder.
 
@@ -62,7 +63,9 @@ def analyze(
     ``options_path`` a YAML of analysis options (``configs/analysis-defaults.yaml`` holds the
     defaults); ``method`` and ``calibrate_until`` given here win over it. ``inputs`` are more
     entries for the result's (and so ``summary.json``'s) ``inputs`` record, after the paths and
-    the reader options (``srbfdp batch`` adds its input hash).
+    the reader options (``srbfdp batch`` adds its input hash). ``plot_process`` draws the figures in
+    a second process started before the firing is read (:mod:`srbfdp.report.plot_worker`; the
+    CLI's choice on a machine with two cores or more); the report is the same either way.
     """
     import time as _time
 
@@ -82,42 +85,58 @@ def analyze(
     if write:
         check_target(out_dir, force, "analyze",
                      inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path, options_path, *(calibrate_on or [])])
-    tick("reading")
-    motor = load_motor(mpath)
-    ballistic_inputs = _ballistic_inputs(motor, propellant_mass)
-    firing = read(firing_path, reader, motor.ambient_pressure)
-    nominal = [read(p, reader, motor.ambient_pressure) for p in (calibrate_on or [])]
-    timings["read_s"] = _time.perf_counter() - t0
-    tick("analysis")
-    t1 = _time.perf_counter()
-    from ..diagnose.analysis import AnalyzeOptions, analyze_firing  # after the input checks: a bad input exits fast
+    # the figures' worker starts first: it imports matplotlib while this process reads and analyses
+    with _plot_worker(write and plots and plot_process) as worker:
+        tick("reading")
+        motor = load_motor(mpath)
+        ballistic_inputs = _ballistic_inputs(motor, propellant_mass)
+        firing = read(firing_path, reader, motor.ambient_pressure)
+        nominal = [read(p, reader, motor.ambient_pressure) for p in (calibrate_on or [])]
+        timings["read_s"] = _time.perf_counter() - t0
+        tick("analysis")
+        t1 = _time.perf_counter()
+        from ..diagnose.analysis import AnalyzeOptions, analyze_firing  # after the input checks: a bad input exits fast
 
-    settings = {}
-    if options_path is not None:
-        from ..io.options import load_analysis_options
+        settings = {}
+        if options_path is not None:
+            from ..io.options import load_analysis_options
 
-        settings = load_analysis_options(options_path)
-    # the command line wins over the options file, which wins over the built-in defaults
-    if method is not None:
-        settings["method"] = method
-    if calibrate_until is not None:
-        settings["calibrate_until"] = calibrate_until
-    options = AnalyzeOptions(**settings)
-    result = analyze_firing(firing, motor, options, nominal=nominal or None)
-    result = replace(result, inputs={
-        **result.inputs, "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),
-        **ballistic_inputs,
-        **(inputs or {}),
-    })
-    timings["analyze_s"] = _time.perf_counter() - t1
-    report = None
-    if write:
-        t2 = _time.perf_counter()
-        from ..report.writer import write_analysis_report
+            settings = load_analysis_options(options_path)
+        # the command line wins over the options file, which wins over the built-in defaults
+        if method is not None:
+            settings["method"] = method
+        if calibrate_until is not None:
+            settings["calibrate_until"] = calibrate_until
+        options = AnalyzeOptions(**settings)
+        result = analyze_firing(firing, motor, options, nominal=nominal or None)
+        result = replace(result, inputs={
+            **result.inputs, "firing": str(firing_path), "motor": str(mpath), "reader": (reader or ReaderOptions()).as_dict(),
+            **ballistic_inputs,
+            **(inputs or {}),
+        })
+        timings["analyze_s"] = _time.perf_counter() - t1
+        report = None
+        if write:
+            t2 = _time.perf_counter()
+            from ..report.writer import write_analysis_report
 
-        report = write_analysis_report(result, out_dir, force=force, plots=plots, progress=tick, timings=timings)
-        timings["write_s"] = _time.perf_counter() - t2
-    return AnalyzeRun(result=result, motor=motor, report=report, timings=timings)
+            report = write_analysis_report(result, out_dir, force=force, plots=plots, progress=tick, timings=timings,
+                                           draw=worker.draw if worker is not None else None)
+            timings["write_s"] = _time.perf_counter() - t2
+        return AnalyzeRun(result=result, motor=motor, report=report, timings=timings)
+
+
+def _plot_worker(wanted: bool):
+    """A :class:`~srbfdp.report.plot_worker.PlotWorker` when wanted and a second core runs it, else a
+    context that yields None (the figures are then drawn in this process)."""
+    from contextlib import nullcontext
+
+    if wanted:
+        from ..report.plot_worker import PlotWorker, worth_a_worker
+
+        if worth_a_worker():
+            return PlotWorker()
+    return nullcontext()
 
 
 def _ballistic_inputs(motor: Motor, propellant_mass: float | None) -> dict[str, Any]:

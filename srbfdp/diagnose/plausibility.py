@@ -185,7 +185,10 @@ def _thrust_level(firing: Firing, motor: Motor, window, notes: list[str]) -> Non
     if high.sum() < 3:
         return
     low = p < pa + 0.2 * (p_max - pa)  # anywhere in the record: before ignition, the tail-off
-    noise = 1.4826 * float(np.median(np.abs(np.diff(F)))) / math.sqrt(2.0)
+    step = np.diff(F)
+    np.abs(step, out=step)
+    noise = 1.4826 * float(np.median(step, overwrite_input=True)) / math.sqrt(2.0)
+    del step
     rise = abs(float(np.median(fb[high])) - float(np.median(F[low]))) if low.sum() >= 3 else float("inf")
     if np.ptp(fb) == 0 or not rise > THRUST_MIN_RISE_SIGMA * noise:
         notes.append(f"WARNING: {_read_as(firing, 'thrust')} does not rise with the chamber pressure (a dead or "
@@ -247,20 +250,26 @@ def _gaps(firing: Firing, motor: Motor, window, notes: list[str]) -> None:
         return
     dt = np.diff(t)
     h = float(np.median(dt))
-    lo = np.maximum(t[:-1], window.ignition)
-    hi = np.minimum(t[1:], window.burnout)
+    # only the long steps can be gaps: the overlap with the burn is computed for those alone, so a
+    # 12 M-sample record holds one step array, not four full-length temporaries
+    long_steps = np.flatnonzero(dt > GAP_STEPS * h)
+    del dt
+    lo = np.maximum(t[long_steps], window.ignition)
+    hi = np.minimum(t[long_steps + 1], window.burnout)
     inside = np.maximum(hi - lo, 0.0)  # the part of each step that lies inside the burn
     try:
         tau0 = float(chamber_time_constant(motor))
     except Exception:  # noqa: BLE001 - a design without a free volume: the burn fraction alone
         tau0 = float("inf")
     limit = max(GAP_STEPS * h, min(GAP_BURN_NOTE * burn, GAP_TAU * tau0))
-    gaps = np.flatnonzero((dt > GAP_STEPS * h) & (inside > limit))
+    picked = inside > limit
+    gaps = long_steps[picked]
     if not gaps.size:
         return
-    k = int(gaps[np.argmax(inside[gaps])])
-    g = float(dt[k])
-    share = float(inside[k]) / burn
+    j = int(np.argmax(inside[picked]))
+    k = int(gaps[j])
+    g = float(t[k + 1] - t[k])
+    share = float(inside[picked][j]) / burn
     what = (f"{t[k + 1] - t[k]:.3g} s with no samples inside the burn ({t[k]:.6g}-{t[k + 1]:.6g} s; "
             f"the burn runs {window.ignition:.4g}-{window.burnout:.4g} s, the median step is {_fmt(h, 's')})")
     if share > GAP_BURN_ERROR:

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 
 from ..units import IN2, INCH, LBF, MPA, PSI
@@ -169,7 +168,7 @@ def _area_short(area: float) -> str:
     return f"{fmt_sig(area * 1e6)}\u00a0mm²"
 
 
-def hole_area_view(summary: Mapping[str, Any], table: pd.DataFrame | None) -> dict[str, Any]:
+def hole_area_view(summary: Mapping[str, Any], table: Any | None) -> dict[str, Any]:
     """What the page says of the hole area beside the plot: the breach threshold [m^2], the
     raw signed minimum of the band inside the window and the held last value [m^2], and a note
     (None when nothing was negative) saying they are shown clipped at 0 and what a negative
@@ -180,15 +179,15 @@ def hole_area_view(summary: Mapping[str, Any], table: pd.DataFrame | None) -> di
     view: dict[str, Any] = {"threshold_m2": None, "raw_min_m2": None, "held_m2": None, "note": None}
     st0 = None
     if table is not None and "nozzle_throat_area_m2" in table.columns:
-        st = table["nozzle_throat_area_m2"].to_numpy(dtype=np.float64)
+        st = np.asarray(table["nozzle_throat_area_m2"], dtype=np.float64)
         st = st[np.isfinite(st) & (st > 0)]
         st0 = float(st[0]) if st.size else None
     view["threshold_m2"] = breach_threshold_m2(det, summary.get("inputs"), st0)
     if table is None or "hole_area_m2" not in table.columns or "time_s" not in table.columns:
         return view
-    t = table["time_s"].to_numpy(dtype=np.float64)
-    sh = table["hole_area_m2"].to_numpy(dtype=np.float64)
-    lo = table["hole_area_lo_m2"].to_numpy(dtype=np.float64) if "hole_area_lo_m2" in table.columns else sh
+    t = np.asarray(table["time_s"], dtype=np.float64)
+    sh = np.asarray(table["hole_area_m2"], dtype=np.float64)
+    lo = np.asarray(table["hole_area_lo_m2"], dtype=np.float64) if "hole_area_lo_m2" in table.columns else sh
     t0, t1 = _num(summary.get("ignition_s")), _num(summary.get("burnout_s"))
     inside = np.ones(t.shape, dtype=bool) if t0 is None or t1 is None else (t >= t0) & (t <= t1)
     band = np.concatenate([lo[inside], sh[inside]])
@@ -547,12 +546,17 @@ SIGNED_NOTE = ("raw signed reconstruction s_et − s_t, as in the file: a negati
                "clipped at 0.")
 
 
-def _preview(df: pd.DataFrame, summary: Mapping[str, Any] | None = None, n: int = 8) -> dict[str, Any]:
-    """Rows at the firing's events (ignition, onset, max, burnout) and spread between, or the first rows."""
+def _preview(df: Any, summary: Mapping[str, Any] | None = None, n: int = 8) -> dict[str, Any]:
+    """Rows at the firing's events (ignition, onset, max, burnout) and spread between, or the first rows.
+
+    ``df``: a :class:`~srbfdp.report.tables.Table` or a DataFrame (names in ``columns``, a column
+    by ``df[name]``, the rows by ``len``)."""
     labels: dict[int, str] = {}
     how = "first rows"
-    if "time_s" in df.columns and len(df) > n:
-        t = df["time_s"].to_numpy(dtype=np.float64)
+    columns = [str(c) for c in df.columns]
+    n_rows = int(len(df))
+    if "time_s" in columns and n_rows > n:
+        t = np.asarray(df["time_s"], dtype=np.float64)
         finite = np.isfinite(t)
         if finite.any() and np.all(np.diff(t[finite]) >= 0):
             t0, t1 = float(t[finite][0]), float(t[finite][-1])
@@ -564,21 +568,17 @@ def _preview(df: pd.DataFrame, summary: Mapping[str, Any] | None = None, n: int 
             for i in np.linspace(0, len(t) - 1, fill + 2).round().astype(int)[1:-1]:
                 labels.setdefault(int(i), "")
             how = "rows at the events and spread between" if any(labels.values()) else "rows spread over the record"
-    if labels:
-        idx = sorted(labels)
-        head = df.iloc[idx]
-    else:
-        idx = list(range(min(n, len(df))))
-        head = df.head(n)
+    idx = sorted(labels) if labels else list(range(min(n, n_rows)))
+    picked = [np.asarray(df[c])[idx] for c in df.columns]
     return {
-        "columns": [str(c) for c in head.columns],
+        "columns": columns,
         # the signed reconstruction columns, marked in the header and explained under the table
-        "signed": [str(c) for c in head.columns if str(c) in _SIGNED_COLUMNS],
-        "rows": [[_cell(c, v) for c, v in zip(head.columns, row)] for row in head.itertuples(index=False)],
+        "signed": [c for c in columns if c in _SIGNED_COLUMNS],
+        "rows": [[_cell(c, v) for c, v in zip(df.columns, row)] for row in zip(*picked)],
         "events": [labels.get(i, "") for i in idx],
         "has_events": any(labels.get(i) for i in idx),
         "how": how,
-        "n_rows": int(len(df)),
+        "n_rows": n_rows,
     }
 
 
@@ -588,7 +588,7 @@ def render_html(
     figures_png: Mapping[str, bytes],
     inputs: Mapping[str, Any] | None,
     versions: Mapping[str, Any] | None,
-    tables_preview: Mapping[str, pd.DataFrame] | None = None,
+    tables_preview: Mapping[str, Any] | None = None,
 ) -> str:
     """The report page as one string; every plot inline as ``data:image/png;base64``."""
     figures = [

@@ -66,19 +66,31 @@ def json_safe(obj: Any) -> Any:
 
 
 def default_versions() -> dict[str, str]:
-    """Versions of Python and the numerical stack that produced a report."""
-    import pandas
-    import scipy
-
+    """Versions of Python and the numerical stack that produced a report (a library not loaded by
+    this run is looked up in its installed metadata, not imported: pandas costs 0.4 s)."""
     from .. import __version__
 
     return {
         "python": platform.python_version(),
         "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "pandas": pandas.__version__,
+        "scipy": _version_of("scipy"),
+        "pandas": _version_of("pandas"),
         "srbfdp": __version__,
     }
+
+
+def _version_of(name: str) -> str:
+    import sys
+
+    module = sys.modules.get(name)
+    if module is not None and getattr(module, "__version__", None):
+        return str(module.__version__)
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "not installed"
 
 
 def _finite_max(values) -> float | None:

@@ -18,11 +18,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import pandas as pd
+import numpy as np
 
 from .summary import json_safe
+from .tables import Table
 
 if TYPE_CHECKING:
+    import pandas as pd
     from matplotlib.figure import Figure
 
     from ..results import AnalysisResult
@@ -59,27 +61,35 @@ def _check_name(name: str, what: str) -> str:
 _PLAIN_NAME = re.compile(r"^[A-Za-z0-9_.\- ]+$")
 
 
-def _write_csv(df: pd.DataFrame, path: Path) -> None:
+def _write_csv(df: "Table | pd.DataFrame", path: Path) -> None:
     """CSV with shortest round-trip floats. Arrow for numeric tables (8x faster than pandas on 1 M rows)."""
-    numeric = all(pd.api.types.is_numeric_dtype(t) for t in df.dtypes)
+    if isinstance(df, Table):
+        numeric = all(np.issubdtype(df[c].dtype, np.number) for c in df.columns)
+    else:
+        import pandas as pd
+
+        numeric = all(pd.api.types.is_numeric_dtype(t) for t in df.dtypes)
     plain = all(isinstance(c, str) and _PLAIN_NAME.match(c) for c in df.columns)
     if not (numeric and plain and len(df.columns)):
-        df.to_csv(path, index=False)
+        (df.to_pandas() if isinstance(df, Table) else df).to_csv(path, index=False)
         return
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = df.to_arrow() if isinstance(df, Table) else pa.Table.from_pandas(df, preserve_index=False)
     with open(path, "wb") as fh:
         fh.write((",".join(df.columns) + "\n").encode("utf-8"))
         pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(include_header=False))
 
 
-def _write_parquet(df: pd.DataFrame, path: Path) -> None:
+def _write_parquet(df: "Table | pd.DataFrame", path: Path) -> None:
     """Parquet through arrow directly (pandas adds its own metadata pass)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    if isinstance(df, Table):
+        pq.write_table(df.to_arrow(), path)
+        return
     if not all(isinstance(c, str) for c in df.columns):
         df.to_parquet(path, index=False)
         return
@@ -89,7 +99,7 @@ def _write_parquet(df: pd.DataFrame, path: Path) -> None:
 def _write_contents(
     tmp: Path,
     summary: Mapping[str, Any],
-    tables: Mapping[str, pd.DataFrame],
+    tables: Mapping[str, "Table | pd.DataFrame"],
     figures: Mapping[str, Any],
     html: str | None,
 ) -> None:
@@ -129,7 +139,7 @@ def write_report(
     out_dir: str | os.PathLike,
     *,
     summary: Mapping[str, Any],
-    tables: Mapping[str, pd.DataFrame],
+    tables: Mapping[str, "Table | pd.DataFrame"],
     figures: Mapping[str, "Figure | bytes"],
     html: str | None,
     command: str,
@@ -143,7 +153,7 @@ def write_report(
         The report folder to create; its parents are created as needed.
     summary : dict
         Written as ``summary.json`` (indent 2; NaN/inf as null).
-    tables : dict of DataFrame
+    tables : dict of Table or DataFrame
         Each written as ``<stem>.csv`` and ``<stem>.parquet``.
     figures : dict of Figure or PNG bytes
         Each saved as ``plots/<name>``; figures are closed once saved.
@@ -181,6 +191,7 @@ def write_analysis_report(
     plots: bool = True,
     progress=None,
     timings: dict | None = None,
+    draw=None,
 ) -> Path:
     """Build tables, ``summary.json``, plots and ``index.html`` from an analysis and write them.
 
@@ -188,7 +199,10 @@ def write_analysis_report(
     the tables, ``summary.json`` and an ``index.html`` without images, and no ``plots/``.
     ``progress(stage)``, optional, is called as each stage starts: ``"tables"``, ``"plots"`` (only
     with plots), ``"page"``, ``"writing"``; ``timings``, optional, gets the seconds of each
-    (``tables_s``, ``plots_s``, ``page_s``, ``files_s``).
+    (``tables_s``, ``plots_s``, ``page_s``, ``files_s``). ``draw(result)``, optional, starts drawing
+    the figures and returns a callable that waits for their PNG bytes by name (a
+    :class:`~srbfdp.report.plot_worker.PlotWorker`'s ``draw``, which draws in another process while
+    the tables are built here); without it they are drawn here.
     """
     import time
 
@@ -198,6 +212,7 @@ def write_analysis_report(
     clock = {} if timings is None else timings
     out = Path(out_dir)
     check_report_target(out, force=force, command="analyze")  # fail before spending time on plots
+    pending = draw(result) if (plots and draw is not None) else None  # drawn elsewhere meanwhile
     tick("tables")
     t0 = time.perf_counter()
     from .summary import analysis_summary
@@ -210,9 +225,12 @@ def write_analysis_report(
     if plots:
         tick("plots")
         t0 = time.perf_counter()
-        from .plots import analysis_figures  # matplotlib loads only when a plot is drawn
+        if pending is None:
+            from .plot_worker import draw_in_process  # matplotlib loads only when a plot is drawn
 
-        pngs = figures_to_png(analysis_figures(result))
+            pngs = draw_in_process(result)
+        else:
+            pngs = pending()
         clock["plots_s"] = time.perf_counter() - t0
     tick("page")
     t0 = time.perf_counter()
