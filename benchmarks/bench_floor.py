@@ -19,8 +19,9 @@ Printed: the median wall time of each, their ratio (median of the per-round rati
 timing both back to back), the same for CPU time (user + system of the child: less moved by
 other load on the machine than wall time), the peak RSS of each (ru_maxrss of the child) and
 its ratio to the used channels' raw size, and srbfdp's own breakdown from the ``analyze``
-library call in a third process: import, read (design, firing, cleaning, channel health),
-analysis, and the report's tables, plots, page and files.
+library call in a third process (figures drawn by the worker process, as the CLI does): import,
+read (design, firing, cleaning, channel health), analysis, and the report's tables, the wait for
+the figures, page and files.
 Also ``srbfdp --help`` start-up against ``python -c pass`` and a failed-input exit. The
 machine's load (``os.getloadavg``) is printed before and after: timings are only comparable
 within one run.
@@ -83,7 +84,7 @@ BREAKDOWN = textwrap.dedent("""
     from srbfdp.commands.analyze import analyze
     t1 = time.perf_counter()
     run = analyze(sys.argv[1], motor_path=sys.argv[2], out=sys.argv[3], force=True,
-                  plots=sys.argv[4] == "plots")
+                  plots=sys.argv[4] == "plots", plot_process=True)  # as the CLI draws them
     t2 = time.perf_counter()
     print(json.dumps({"import_s": t1 - t0, "total_s": t2 - t1, **run.timings,
                       "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -167,7 +168,7 @@ def main(argv=None):
             b = json.loads(br.stdout.strip().splitlines()[-1])
             print(f"  breakdown (library call, {b['total_s'] + b['import_s']:.2f} s): import {b['import_s']:.2f} s, "
                   f"read {b['read_s']:.2f} s, analysis {b['analyze_s']:.2f} s, report {b['write_s']:.2f} s "
-                  f"(tables {b.get('tables_s', 0):.2f}, plots {b.get('plots_s', 0):.2f}, page {b.get('page_s', 0):.2f}, "
+                  f"(tables {b.get('tables_s', 0):.2f}, plots {b.get('plots_s', 0):.2f} waiting for the figures' worker, page {b.get('page_s', 0):.2f}, "
                   f"files {b.get('files_s', 0):.2f}); peak {b['peak_MB']:.0f} MB; breach detected: {b['detected']}",
                   flush=True)
         print()

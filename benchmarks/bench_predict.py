@@ -108,14 +108,16 @@ def main():
                 q, qp = ph.forecast.at_to(), po.forecast.at_to()
                 e, ep = (q["p50"] - truth) / truth, (qp["p50"] - truth) / truth
                 c, cp = q["p05"] <= truth <= q["p95"], qp["p05"] <= truth <= qp["p95"]
-                w = (q["p95"] - q["p05"]) / q["p50"]
+                # a prediction of no hole (p50 = 0) has no relative band width
+                w = (q["p95"] - q["p05"]) / q["p50"] if q["p50"] > 0 else float("inf")
                 covered += c
                 n += 1
                 widths.append(w)
                 errs.append(e)
                 perrs.append(ep)
                 if args.seeds == 1:
-                    name = f"{site} {kw or 'heat law'} at {onset + dt:g} s ({ph.chosen.model.law})"
+                    law = ph.chosen.model.law if ph.chosen is not None else ph.kind  # nominal: no growth law
+                    name = f"{site} {kw or 'heat law'} at {onset + dt:g} s ({law})"
                     print(f"{name:58s} {truth * 1e6:7.1f} | {q['p50'] * 1e6:8.1f} [{q['p05'] * 1e6:7.1f}, {q['p95'] * 1e6:7.1f}] "
                           f"{e:+7.3f} {'yes' if c else 'no ':3s} {w:.3f} | {qp['p50'] * 1e6:14.1f} {ep:+7.3f} {'yes' if cp else 'no'}")
     print(f"physical: max |err| {np.max(np.abs(errs)):.3f}, median |err| {np.median(np.abs(errs)):.3f}, "

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.ldpm import thrust_components
 from ..motor import FaultSite, Motor
 from .growth import PhysicalGrowth
 from ..physics.gas import Gamma_of, rgt0_of
@@ -124,37 +125,75 @@ def quantiles(x, axis=0) -> np.ndarray:
     return np.quantile(np.asarray(x, dtype=float), QUANTILES, axis=axis)
 
 
-def _qs_pressure(motor: Motor, sb, s_et, p_guess, f_a, n_iter=6):
-    """Quasi-steady Eq. 20 (module docstring), Newton on ln p, vectorised. [Pa]"""
+class _Constants:
+    """What the forward pass's steps use of the design, computed once per pass: c1 = Gamma
+    sqrt(R_g T0) [sqrt(J/kg)], rho_p R_g T0 [Pa], the burn-rate law's single tab (a_ref [m/s],
+    p_ref [Pa], n [-]; None for a tabulated law) and the grain's free-volume table (web [m],
+    S_b [m2], its cumulative integral [m3] and slopes [m])."""
+
+    def __init__(self, motor: Motor):
+        pr = motor.propellant
+        rgt0 = rgt0_of(pr)
+        self.c1 = Gamma_of(pr) * math.sqrt(rgt0)
+        self.log_c1 = math.log(self.c1)
+        self.rho_rgt0 = pr.density * rgt0
+        law = pr.burn_rate
+        self.tab = law.tabs[0] if law.is_single else None
+        g = motor.grain
+        self.web, self.area = np.asarray(g.web, dtype=float), np.asarray(g.area, dtype=float)
+        self.cum = np.concatenate(([0.0], np.cumsum(0.5 * (self.area[1:] + self.area[:-1]) * np.diff(self.web))))
+        self.slope = np.diff(self.area) / np.diff(self.web)
+        self.v0 = float(g.initial_free_volume)
+
+    def free_volume(self, R):
+        """V(R) = V0 + int_0^R f(R') dR' [m3]: :meth:`srbfdp.motor.Grain.free_volume` with its
+        table's cumulative integral and slopes computed once (the same arithmetic per sample)."""
+        R = np.minimum(np.maximum(R, 0.0), self.web[-1])
+        i = np.searchsorted(self.web, R, side="right") - 1
+        np.minimum(np.maximum(i, 0, out=i), self.web.size - 2, out=i)  # (np.clip is slow on integers)
+        dR = R - self.web[i]
+        return self.v0 + self.cum[i] + self.area[i] * dR + 0.5 * self.slope[i] * dR**2
+
+
+def _qs_pressure(motor: Motor, sb, s_et, p_guess, f_a, n_iter=6, const: _Constants | None = None):
+    """Quasi-steady Eq. 20 (module docstring), Newton on ln p, vectorised. [Pa]
+
+    Residual F(x) = ln c1 + ln s_et + x - ln S_b - ln(rho_p R_g T0 - p) - ln r_b(p), x = ln p;
+    for a single-tab law ln r_b = ln(f_a a_ref) + n (x - ln p_ref) (no power per iteration)."""
     pr = motor.propellant
-    rgt0 = rgt0_of(pr)
-    c1 = Gamma_of(pr) * math.sqrt(rgt0)
+    k = const if const is not None else _Constants(motor)
     law = pr.burn_rate
     x = np.log(np.maximum(p_guess, motor.ambient_pressure))
     burning = sb > 0
     sb_ = np.where(burning, sb, 1.0)
+    A = k.log_c1 + np.log(s_et) - np.log(sb_)  # the terms that do not depend on p
+    if k.tab is not None:
+        n = k.tab.n
+        log_a = math.log(f_a * k.tab.a_ref) - n * math.log(k.tab.p_ref)
     for _ in range(n_iter):
         p = np.exp(x)
-        rb = f_a * law.rate(p)
-        n = law.exponent(p)
-        gap = pr.density * rgt0 - p
-        F = math.log(c1) + np.log(s_et) + x - np.log(sb_) - np.log(gap) - np.log(rb)
+        gap = k.rho_rgt0 - p
+        if k.tab is not None:
+            F = A + x - np.log(gap) - (log_a + n * x)
+        else:
+            n = law.exponent(p)
+            F = A + x - np.log(gap) - np.log(f_a * law.rate(p))
         dF = 1.0 + p / gap - n
         x = x - F / dF
     p = np.exp(x)
     return np.where(burning, np.maximum(p, motor.ambient_pressure), motor.ambient_pressure)
 
 
-def _lag(motor: Motor, sb, s_et, p, R, f_a):
+def _lag(motor: Motor, sb, s_et, p, R, f_a, const: _Constants | None = None):
     """[1 + (gamma-1)/2 ...]/lambda of the lag correction (module docstring). [s]"""
     pr = motor.propellant
-    c1 = Gamma_of(pr) * math.sqrt(rgt0_of(pr))
+    k = const if const is not None else _Constants(motor)
     rb = f_a * pr.burn_rate.rate(p)
-    n = pr.burn_rate.exponent(p)
-    V = motor.grain.free_volume(np.minimum(R, motor.grain.web_thickness))
+    n = k.tab.n if k.tab is not None else pr.burn_rate.exponent(p)
+    V = k.free_volume(np.minimum(R, motor.grain.web_thickness))
     gen = np.maximum(sb * rb, 1e-300)
-    lam = pr.gamma / V * (c1 * s_et + sb * rb - sb * (pr.density * rgt0_of(pr) - p) * n * rb / p)
-    bracket = 1.0 + 0.5 * (pr.gamma - 1.0) * c1 * s_et * p / (pr.density * rgt0_of(pr) * gen)
+    lam = pr.gamma / V * (k.c1 * s_et + sb * rb - sb * (k.rho_rgt0 - p) * n * rb / p)
+    bracket = 1.0 + 0.5 * (pr.gamma - 1.0) * k.c1 * s_et * p / (k.rho_rgt0 * gen)
     return np.where(sb > 0, bracket / np.maximum(lam, 1e-9), 0.0)
 
 
@@ -208,7 +247,7 @@ class _GroupState:
             m = g.model
             self.t_b, _, r0, self.v, self.M = m.unpack(g.params)
             self.t_e = self.t_b + np.exp(g.params[:, 1])
-            Rh = m.radius(np.asarray(data_t), np.asarray(data_p), g.params)[:, -1]
+            Rh = m.radius(np.asarray(data_t), np.asarray(data_p), g.params, last_only=True)
             self.Rh = np.where(start.time >= self.t_b, np.maximum(Rh, r0), 0.0)
             self.cap = float(m.area(m.r_max))
         else:
@@ -235,6 +274,32 @@ class _GroupState:
         self.Rh = np.minimum(np.where(grow, self.Rh + m.speed(p, self.Rh, self.v, self.M) * h, self.Rh), m.r_max)
 
 
+def _merged(states: list) -> list:
+    """The group states that share a growth model (a law's share of the average and its own
+    ``alternatives`` forecast) as one state over their columns: the same arithmetic per sample,
+    one set of array operations per model and step instead of one per group."""
+    by_model: dict = {}
+    for st in states:
+        key = (st.g.kind, id(st.g.model), st.g.discrepancy is None)
+        by_model.setdefault(key, []).append(st)
+    out = []
+    for parts in by_model.values():
+        if len(parts) == 1:
+            out.append(parts[0])
+            continue
+        m = object.__new__(_GroupState)
+        g0 = parts[0].g
+        m.g = Group(kind=g0.kind, model=g0.model, params=np.concatenate([q.g.params for q in parts]), label=g0.label,
+                    site=g0.site, discrepancy=None if g0.discrepancy is None else np.concatenate([q.d for q in parts]))
+        m.sl = np.concatenate([np.arange(q.sl.start, q.sl.stop) for q in parts])
+        m.t0, m.site, m.cap = parts[0].t0, parts[0].site, parts[0].cap
+        for name in ("d", "Rh", "t_b", "t_e", "v", "M"):
+            if hasattr(parts[0], name):
+                setattr(m, name, np.concatenate([getattr(q, name) for q in parts]))
+        out.append(m)
+    return out
+
+
 def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data_t=None, data_p=None, rng=None,
                      dt: float = 0.01, max_area: float | None = None) -> Forecast:
     """Carry the samples of one or more growth models (:class:`Group`) forward together from
@@ -256,9 +321,13 @@ def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data
     k_noise = 1.0 + start.flow_scale_sigma * rng.standard_normal(N)
     base = start.baseline
 
+    k_flat = np.full(N, start.flow_scale)
+    grain_web, grain_area = np.asarray(motor.grain.web, dtype=float), np.asarray(motor.grain.area, dtype=float)
+    const = _Constants(motor)
+
     def k_nom(R):  # the nominal s_et/s_t: the learned baseline along the web, else the scalar calibration
         if base is None:
-            return np.full(N, start.flow_scale)
+            return k_flat
         return np.interp(R, base.web, base.correction)
 
     cap_poly = max_area if max_area is not None else (max((s.max_area for s in motor.fault_sites), default=np.inf))
@@ -266,6 +335,7 @@ def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data
     for g, n in zip(groups, sizes):
         states.append(_GroupState(g, slice(i0, i0 + n), start, data_t, data_p, cap_poly))
         i0 += n
+    stepping = _merged(states)
     mix = np.concatenate([np.full(n, g.in_mixture) for g, n in zip(groups, sizes)])
     caps = np.concatenate([np.full(n, st.cap) for st, n in zip(states, sizes)])
     R = np.full(N, start.web)
@@ -283,8 +353,9 @@ def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data
     sh_prev = np.zeros(N)
     for j, t in enumerate(tgrid):
         burning = R < web_max
-        sb = np.where(burning, motor.grain.burn_area(np.minimum(R, web_max)), 0.0)
-        for st in states:
+        # S_b = f(R) of Grain.burn_area (R clipped to the web, so never past the table)
+        sb = np.where(burning, np.interp(np.minimum(R, web_max), grain_web, grain_area), 0.0)
+        for st in stepping:
             sh[st.sl] = st.area(t)
         # the calibration's uncertainty splits the measured s_et differently between the nominal
         # throat and the hole: a sample whose nominal throat is larger by dk k s_t has a hole
@@ -293,18 +364,20 @@ def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data
         if j > 0:  # a case hole never closes (nor does a burned-out sample's change)
             sh = np.where(burning, np.maximum(sh, sh_prev), sh_prev)
         sh_prev = sh.copy()
-        s_et = kn * np.pi * rt * rt + sh
-        shift = (k_noise - 1.0) * kn * np.pi * rt * rt
-        sh_shown = np.where(sh > 0, np.clip(sh - shift, 0.0, caps), 0.0)
+        st_nom = np.pi * rt * rt  # the physical throat [m2]
+        s_et = kn * st_nom + sh
+        shift = (k_noise - 1.0) * kn * st_nom
+        sh_shown = np.where(sh > 0, np.minimum(np.maximum(sh - shift, 0.0), caps), 0.0)
         # Newton from the previous step's pressure: 3 iterations hold it to ~1e-9 (it moves < 1 %/step)
-        p_qs = _qs_pressure(motor, sb, s_et, p_qs if j > 0 else p, start.burn_rate_scale, n_iter=3 if j > 1 else 8)
+        p_qs = _qs_pressure(motor, sb, s_et, p_qs if j > 0 else p, start.burn_rate_scale, n_iter=3 if j > 1 else 8,
+                            const=const)
         p = p_qs
         if j > 0 and h > 0:
-            p = p_qs - _lag(motor, sb, s_et, p_qs, R, start.burn_rate_scale) * (p_qs - p_qs_prev) / h
+            p = p_qs - _lag(motor, sb, s_et, p_qs, R, start.burn_rate_scale, const) * (p_qs - p_qs_prev) / h
             # a burned-out sample (or one burning out in this step) is at the ambient pressure
             p = np.where(burning, np.maximum(p, motor.ambient_pressure), motor.ambient_pressure)
         p_qs_prev = p_qs
-        SH[j], P[j], ST[j] = sh_shown, p, np.pi * rt * rt
+        SH[j], P[j], ST[j] = sh_shown, p, st_nom
         if j == T - 1:
             break
         if not burning[mix].any():  # every sample of the mixture burned out (the extras stop with it)
@@ -313,19 +386,20 @@ def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data
         rb = np.where(burning, start.burn_rate_scale * pr.burn_rate.rate(p), 0.0)
         R_new = R + rb * h
         just = burning & (R_new >= web_max)
-        burn_t = np.where(just, t + h * (web_max - R) / np.maximum(R_new - R, 1e-300), burn_t)
+        if just.any():
+            burn_t = np.where(just, t + h * (web_max - R) / np.maximum(R_new - R, 1e-300), burn_t)
         R = R_new
         if abl.v_ref:
             rt = rt + np.where(burning, abl.v_ref * (p / abl.p_ref) ** (1.0 - abl.beta) * (rt / rt0) ** (-abl.beta), 0.0) * h
-        for st in states:
+        for st in stepping:
             st.grow(t, p[st.sl], burning[st.sl], h)
     tgrid, SH, P, ST = tgrid[:last], SH[:last], P[:last], ST[:last]
-    from ..model.ldpm import thrust_components
 
-    f_noz, f_hole, _ = thrust_components(motor, P, ST, SH, None)
+    # thrust of the mixture's samples only: the groups outside it report their hole area alone
+    f_noz, f_hole, _ = thrust_components(motor, P[:, mix], ST[:, mix], SH[:, mix], None)
     sign = np.concatenate([np.full(n, st.site.axial_sign if st.site is not None else 0.0) for st, n in zip(states, sizes)])
-    F = f_noz + sign[None, :] * f_hole
-    F = np.where(P > motor.ambient_pressure * 1.0001, F * start.thrust_scale, 0.0)
+    F = f_noz + sign[None, mix] * f_hole
+    F = np.where(P[:, mix] > motor.ambient_pressure * 1.0001, F * start.thrust_scale, 0.0)
     group = np.concatenate([np.full(n, k) for k, n in enumerate(sizes)])
     extra = {g.label: dict(zip(("p05", "p50", "p95"), map(float, quantiles(SH[-1, group == k]))))
              for k, g in enumerate(groups) if not g.in_mixture and sizes[k]}
@@ -334,7 +408,7 @@ def forecast_mixture(motor: Motor, start: StartState, to: float, groups, *, data
     mixed = [g for g in groups if g.in_mixture]
     return Forecast(
         time=tgrid, hole_area=quantiles(SH[:, mix], axis=1), pressure=quantiles(P[:, mix], axis=1),
-        thrust=quantiles(F[:, mix], axis=1), hole_area_at_to=SH[-1, mix].copy(), pressure_at_to=P[-1, mix].copy(),
+        thrust=quantiles(F, axis=1), hole_area_at_to=SH[-1, mix].copy(), pressure_at_to=P[-1, mix].copy(),
         burnout_s=burn_t[mix], n_samples=int(mix.sum()),
         model=mixed[0].label if len(mixed) == 1 else "model average",
         stopped_at_burnout=last < T, group=group[mix], groups=tuple(g.label for g in groups),

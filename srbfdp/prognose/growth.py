@@ -53,7 +53,7 @@ from functools import cached_property
 import numpy as np
 
 from ..motor import FaultSite, Motor
-from ..physics import hole as hole_geom
+from ..physics import heat, hole as hole_geom
 from ..physics.gas import rgt0_of
 
 __all__ = [
@@ -224,8 +224,14 @@ class PhysicalGrowth:
             return self._size_factor_exact(radius)
         r, g = self._g_table
         rr = np.asarray(radius, dtype=float)
-        # below the first grid radius g ~ R^-k: use the exact form there
-        return np.where(rr < r[1], self._size_factor_exact(np.maximum(rr, 1e-9)), np.interp(rr, r, g))
+        out = np.interp(rr, r, g)
+        # below the first grid radius g ~ R^-k: use the exact form there (evaluated only there)
+        low = rr < r[1]
+        if np.ndim(out) == 0:
+            return self._size_factor_exact(max(float(rr), 1e-9)) if low else out
+        if low.any():
+            out[low] = self._size_factor_exact(np.maximum(rr[low], 1e-9))
+        return out
 
     def _size_factor_exact(self, radius) -> np.ndarray:
         r = np.clip(np.asarray(radius, dtype=float), 1e-9, self.r_max)
@@ -259,8 +265,9 @@ class PhysicalGrowth:
         M = th[..., 4] if self.fixed_M is None else np.full(t_b.shape, self.fixed_M)
         return t_b, t_d, r0, v, M
 
-    def radius(self, t, p, theta) -> np.ndarray:
-        """Hole radius R_h(t) [m] on a pressure trace, for one or many parameter sets.
+    def radius(self, t, p, theta, *, last_only: bool = False) -> np.ndarray:
+        """Hole radius R_h(t) [m] on a pressure trace, for one or many parameter sets
+        (``last_only``: at the last time only, shape (N,) or scalar; the same arithmetic).
 
         Parameters
         ----------
@@ -295,9 +302,13 @@ class PhysicalGrowth:
         rows = np.arange(C.shape[0])
         frac = np.clip((t_e[:, 0] - t[i]) / (t[i + 1] - t[i]), 0.0, 1.0)
         C_e = (C[rows, i] * (1.0 - frac) + C[rows, i + 1] * frac)[:, None]
+        if last_only:  # the forward pass's start needs R_h at the cut-off only
+            t, C = t[-1:], C[:, -1:]
         J = np.where(t[None, :] > t_e, C - C_e, 0.0)
         R = self.phi_inverse(self.phi(r0) + v * J)
         R = np.where(t[None, :] >= t_b, R, 0.0)
+        if last_only:
+            R = R[:, 0]
         return R[0] if np.ndim(theta) == 1 else R
 
     def hole_area(self, t, p, theta) -> np.ndarray:
@@ -340,8 +351,6 @@ def radiative_share(motor: Motor, site: FaultSite, pressure: float) -> float:
 
     0 when the design has no case metal or no flame temperature.
     """
-    from ..physics import heat
-
     pr = motor.propellant
     metal = motor.case.metal
     if metal is None or not pr.flame_temperature:

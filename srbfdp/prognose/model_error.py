@@ -36,7 +36,7 @@ from ..errors import ConvergenceError
 from .fit_data import FitData, prepare
 from .growth import PolynomialGrowth
 from .growth_posterior import GrowthPosterior
-from .physical_fit import fit_physical, hole_area_on_data, physical_prior
+from .physical_fit import hole_area_on_data, maximize_physical, physical_prior
 from .polynomial_fit import fit_polynomial
 
 __all__ = ["HOLDOUT_FRACTIONS", "MIN_HOLDOUT_S", "ModelError", "holdout_error", "held_out_log_density",
@@ -75,19 +75,24 @@ def holdout_spans(onset: float, at: float) -> list[float]:
     return [max(f * (at - onset), MIN_HOLDOUT_S) for f in HOLDOUT_FRACTIONS]
 
 
-def _truncated_errors(fit, data, cut_t, cut_p, motor, onset, end, p_onset, floor):
-    """(lead, e) over the part held out after ``end``, or a reason string."""
-    try:
-        data_tr = prepare(cut_t, cut_p, data.terms, data.start, end, data.factor)
-    except (ValueError, IndexError):
-        data_tr = None
+def _truncated_errors(fit, data, cut_t, cut_p, motor, onset, end, p_onset, floor, prepared=None):
+    """(lead, e) over the part held out after ``end``, or a reason string. ``prepared``: the
+    truncated windows already prepared for another law, by ``end`` (the same for every law)."""
+    prepared = {} if prepared is None else prepared
+    if end not in prepared:
+        try:
+            prepared[end] = prepare(cut_t, cut_p, data.terms, data.start, end, data.factor)
+        except (ValueError, IndexError):
+            prepared[end] = None
+    data_tr = prepared[end]
     if data_tr is None or data_tr.K < 12 or end <= onset:
         return f"too little data before {end:.3f} s for the out-of-sample fit", None
     try:
         if fit.kind == "physical":
             prior = physical_prior(motor, fit.model, (data.start, end), p_onset)
-            tr = fit_physical(data_tr, fit.model, prior, extra_starts=[fit.map], use_grid=False, importance=0)
-            a_tr = hole_area_on_data(fit.model, data, tr.map[None, :])[0]
+            # only the truncated fit's maximum is used: no Hessian or importance sampling for it
+            x_tr, _, _ = maximize_physical(data_tr, fit.model, prior, extra_starts=[fit.map], use_grid=False)
+            a_tr = hole_area_on_data(fit.model, data, x_tr[None, :])[0]
             a_full = hole_area_on_data(fit.model, data, fit.map[None, :])[0]
         else:
             m = fit.model
@@ -120,18 +125,19 @@ def held_out_log_density(data: FitData, hole_area, held) -> float:
 
 
 def holdout_error(fit: GrowthPosterior, data: FitData, cut_t, cut_p, motor, onset: float, at: float,
-                  p_onset: float, throat_area0: float) -> ModelError:
+                  p_onset: float, throat_area0: float, prepared: dict | None = None) -> ModelError:
     """Calibrate the model error of ``fit`` (fitted on ``data``) out of sample (module docstring).
 
     ``cut_t``, ``cut_p`` are the measured trace up to the cut-off [s], [Pa] (``data`` is its
     block-averaged fit window); ``onset`` [s] the detected onset, ``p_onset`` [Pa] the pressure
-    there (for the physical priors), ``throat_area0`` [m2] s_t0.
+    there (for the physical priors), ``throat_area0`` [m2] s_t0. ``prepared``: a dict shared by
+    the laws of one prediction, to prepare each truncated window once.
     """
     floor = AREA_FLOOR_FRACTION * throat_area0
     leads, errs, why, e_cut, elpds = [], [], "", None, []
     spans = holdout_spans(onset, at)
     for L in spans:
-        r = _truncated_errors(fit, data, cut_t, cut_p, motor, onset, at - L, p_onset, floor)
+        r = _truncated_errors(fit, data, cut_t, cut_p, motor, onset, at - L, p_onset, floor, prepared)
         if r[-1] is not None:
             elpds.append(r[-1])
         if isinstance(r[0], str):

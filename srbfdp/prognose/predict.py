@@ -15,7 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from ..diagnose.analysis import AnalyzeOptions, analyze_firing
 from ..errors import ConvergenceError, OptionError, SrbfdpError
+from ..inference.pressure_sde import pressure_terms
 from ..model.trace import trace_state
 from ..numerics.sampling import uniform_step
 from ..motor import Motor
@@ -24,12 +26,14 @@ from ..results import AnalysisResult, Calibration, Firing
 from . import growth
 from .fit_data import decimation_factor, prepare
 from .growth_posterior import GrowthPosterior
-from .physical_fit import fit_physical, physical_prior
+from .physical_fit import LogPosterior, fit_physical, maximize_physical, physical_prior
 from .polynomial_fit import fit_polynomial
 from .posterior import choose
 from .forecast import Forecast, Group, StartState, forecast, forecast_mixture
 from .model_error import holdout_error, predictive_weights
 from .reading import DEFAULT_MIN_FRACTION, breach_probability, reading_at_cutoff
+from . import scoring
+from .evaluate import evaluate
 
 __all__ = ["MODELS", "Prediction", "PredictionSeries", "predict_firing", "predict_series", "replay_cutoffs", "check_request", "PRE_ONSET_LOOKBACK_S"]
 
@@ -233,25 +237,29 @@ def _fit_models(cut, motor, an, model, onset, at, data, notes, warm=None):
     w0 = data.start
     phys_fits = []
     warm = warm or {}
+    post = {}  # each law's log posterior on the window, with its optimiser runs remembered
     for m in phys:
         prior = physical_prior(motor, m, (w0, at), p_onset)
+        post[m.label] = f = LogPosterior(m, data, prior)
         if m.label in warm:
-            fit = fit_physical(data, m, prior, importance=IMPORTANCE_SAMPLES, use_grid=False,
+            fit = fit_physical(data, m, prior, importance=IMPORTANCE_SAMPLES, use_grid=False, f=f,
                                extra_starts=[np.clip(warm[m.label], [w0] + [-np.inf] * (warm[m.label].size - 1),
                                                      [at] + [np.inf] * (warm[m.label].size - 1))])
         else:
-            fit = fit_physical(data, m, prior, importance=IMPORTANCE_SAMPLES, n_starts=N_STARTS)
+            fit = fit_physical(data, m, prior, importance=IMPORTANCE_SAMPLES, n_starts=N_STARTS, f=f)
         phys_fits.append((m, prior, fit))
     # a second pass started from the sister models' maxima on the same site: the delay and breach
     # time are shared, and one law's optimum is a good start for the other's
     for i, (m, prior, fit) in enumerate(phys_fits):
         sisters = [g.map for (mm, _, g) in phys_fits if mm.site is m.site and mm is not m and g.map is not None]
         if sisters:
-            probe = fit_physical(data, m, prior, extra_starts=sisters, use_grid=False, importance=0)
-            if probe.log_likelihood + probe.log_prior > fit.log_likelihood + fit.log_prior + 1e-6:
+            # only the probe's maximum is compared: no Hessian or importance sampling for it
+            _, lp_probe, _ = maximize_physical(data, m, prior, extra_starts=sisters, use_grid=False, f=post[m.label])
+            if lp_probe > fit.log_likelihood + fit.log_prior + 1e-6:
+                # the refit repeats the first fit's grid and optimiser runs: post remembers them
                 phys_fits[i] = (m, prior, fit_physical(data, m, prior, extra_starts=sisters + [fit.map],
                                                        importance=IMPORTANCE_SAMPLES, n_starts=N_STARTS,
-                                                       use_grid=m.label not in warm))
+                                                       use_grid=m.label not in warm, f=post[m.label]))
     fits.extend(f for (_, _, f) in phys_fits)
     if not fits:
         raise ConvergenceError("no growth model could be fitted")
@@ -261,10 +269,12 @@ def _fit_models(cut, motor, an, model, onset, at, data, notes, warm=None):
 @one_blas_thread
 def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to: float | None = None,
                    horizon: float | None = None, model: str = "auto", samples: int = 1000, seed: int | None = 0,
-                   compare: bool = True, warm: dict | None = None) -> Prediction:
+                   compare: bool = True, warm: dict | None = None,
+                   cut_analysis: AnalysisResult | None = None) -> Prediction:
     """Predict from the data up to ``at`` to ``to`` (or ``at + horizon``). Pure library call.
     ``warm``: the :attr:`Prediction.maxima` of an earlier cut-off of the same firing (starts of
-    the physical fits).
+    the physical fits). ``cut_analysis``: the analysis of exactly these data up to ``at`` (the
+    :attr:`Prediction.analysis` of a cut-off that kept the same samples), not repeated.
 
     The forecast is the average of the growth models weighted by their posterior probabilities
     (:func:`.posterior.choose`), each with its out-of-sample model-error term
@@ -272,9 +282,6 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
     and stops at the predicted burnout. Below the detection threshold it mixes the nominal
     course with the growth models, weighted by the probability that a breach has begun.
     """
-    from ..diagnose.analysis import AnalyzeOptions, analyze_firing
-    from ..inference.pressure_sde import pressure_terms
-
     timings: dict[str, float] = {}
     t0 = _time.perf_counter()
     check_request(model=model, horizon=horizon, to=to)
@@ -293,7 +300,7 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
     if cut.time.size < 50:
         raise OptionError(f"only {cut.time.size} samples up to {at:g} s", field="cut-off time")
     try:
-        an = analyze_firing(cut, motor, AnalyzeOptions(web_calibration=False))
+        an = cut_analysis if cut_analysis is not None else analyze_firing(cut, motor, AnalyzeOptions(web_calibration=False))
     except SrbfdpError:
         raise
     except Exception as exc:  # the cut is too short for the analysis
@@ -378,8 +385,9 @@ def predict_firing(firing: Firing, motor: Motor, at: float | None = None, *, to:
     # the model-error term of every law that enters the average, out of sample
     t2 = _time.perf_counter()
     use = list(fits)  # every law is scored out of sample: the evidence alone does not weight the average
+    prepared: dict = {}  # the truncated windows, the same for every law
     errors = {f.label: holdout_error(f, data, cut.time, cut.pressure, motor, fit_onset, at, p_onset,
-                                     motor.nozzle.throat_area) for f in use}
+                                     motor.nozzle.throat_area, prepared) for f in use}
     rates = [e.rate for e in errors.values() if e.rate is not None]
     for f in use:
         e = errors[f.label]
@@ -502,17 +510,18 @@ def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = Non
     when given, is called after each cut-off (a progress bar's advance).
 
     Each cut-off analyses the data up to it again (``analyze_firing`` on the cut): that keeps every
-    prediction causal, as the on-board algorithm would have had it, and costs a tenth of the fits;
-    what is carried from one cut-off to the next is each law's posterior maximum, the start of its
-    optimiser (``warm``)."""
-    from .evaluate import evaluate
-    from . import scoring
-
+    prediction causal, as the on-board algorithm would have had it (about a third of a cut-off's
+    time); cut-offs that keep the same samples share one analysis. What is carried from one
+    cut-off to the next is each law's posterior maximum, the start of its optimiser (``warm``)."""
     preds = []
     cuts = list(cuts)
+    analysed: dict[int, AnalysisResult] = {}  # by the number of samples a cut-off keeps: the same data, one analysis
     for i, c in enumerate(cuts):
+        kept = int(np.searchsorted(firing.time, (float(firing.time[-1]) if c is None else float(c)) + 1e-12, side="right"))
         p = predict_firing(firing, motor, c, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
-                           compare=compare, warm=preds[-1].maxima if preds else None)
+                           compare=compare, warm=preds[-1].maxima if preds else None, cut_analysis=analysed.get(kept))
+        if p.analysis is not None:
+            analysed[kept] = p.analysis
         ev = evaluate(p, full, firing) if full is not None else {"available": False,
                                                                  "reason": "the data end at the cut-off"}
         preds.append(replace(p, evaluation=ev))
