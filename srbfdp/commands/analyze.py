@@ -64,7 +64,7 @@ def analyze(
     defaults); ``method`` and ``calibrate_until`` given here win over it. ``inputs`` are more
     entries for the result's (and so ``summary.json``'s) ``inputs`` record, after the paths and
     the reader options (``srbfdp batch`` adds its input hash). ``plot_process`` draws the figures in
-    a second process started before the firing is read (:mod:`srbfdp.report.plot_worker`; the
+    a worker process started before the firing is read (:mod:`srbfdp.report.plot_worker`; the
     CLI's choice on a machine with two cores or more); the report is the same either way.
     """
     import time as _time

@@ -1,42 +1,46 @@
-"""Draw the figures of ``analyze`` in a second process, beside the reading and the analysis.
+"""Draw the figures of ``analyze`` in a worker process, beside the reading and the analysis.
 
 Drawing the four figures of a report is about half of an ``analyze`` run on a fast-sampled
 firing: importing matplotlib (0.6 s), its first font and the Agg rendering (0.2 s a figure),
 all Python-bound. A worker process started before the firing is read imports matplotlib and
-loads its font on the second core while the first reads and analyses; it then gets the
+loads its font on the second core while the main process reads and analyses; it then gets the
 :class:`~srbfdp.results.AnalysisResult` (already on the analysis grid, a few MB pickled) and
-returns the PNG bytes, while the parent builds the tables and the summary.
+returns the PNG bytes, while the main process builds the tables and the summary. Measured on
+the 1.2 M-row benchmark firing (2 cores, whole CLI runs alternated, median of 5): one worker
+3.9 s, two workers with two figures each 4.15 s (their start-up takes CPU from the analysis);
+a lower priority (``nice 10``) for the worker 3.8 s against 3.7 s without: one worker, same
+priority.
 
-The worker draws with the same functions as the parent would (:func:`.plots.analysis_figures`),
-so the images are the same either way. Whatever goes wrong with the worker (it could not start,
-died, was killed, raised), the parent draws the figures itself: the report is never worse off
-for the worker, only slower. A single-core machine, ``srbfdp batch`` (already one process per
-firing) and library calls draw in-process.
+The worker draws with the same functions as the main process would
+(:func:`.plots.analysis_figures`), so the images are the same bytes either way. Whatever goes
+wrong with the worker (it could not start, died, was killed, raised), the figures are drawn in
+the main process: the report is never worse off for the worker, only slower. A single-core
+machine, ``srbfdp batch`` (already one process per firing) and library calls draw in-process.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ..results import AnalysisResult
 
-__all__ = ["PlotWorker", "draw_in_process", "worth_a_worker", "main"]
+__all__ = ["PlotWorker", "draw_in_process", "main", "worth_a_worker"]
 
 
-def draw_in_process(result: "AnalysisResult") -> dict[str, bytes]:
-    """The figures of ``analyze`` as PNG bytes, drawn here (imports matplotlib). The figures are on
-    their own Agg canvases, not pyplot's: nothing to close."""
+def draw_in_process(result: "AnalysisResult", names: Sequence[str] | None = None) -> dict[str, bytes]:
+    """The figures of ``analyze`` (those of ``names``) as PNG bytes, drawn here (imports
+    matplotlib). The figures are on their own Agg canvases, not pyplot's: nothing to close."""
     from .plots import analysis_figures, figure_png
 
-    return {name: figure_png(fig) for name, fig in analysis_figures(result).items()}
+    return {name: figure_png(fig) for name, fig in analysis_figures(result, names).items()}
 
 
 def worth_a_worker() -> bool:
-    """A second process pays off only with a second core to run it on."""
+    """A worker pays off only with a second core to run it on."""
     try:
         cores = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # not on Linux
@@ -54,8 +58,9 @@ def _warm_up() -> None:
 
 
 def main() -> None:
-    """The worker (``python -m srbfdp.report.plot_worker``): warm up, then draw each result read
-    from stdin (pickled) and write back ``("ok", pngs)`` or ``("error", text)``, until stdin ends.
+    """A worker (``python -m srbfdp.report.plot_worker``): warm up, then draw each ``(result,
+    names)`` read from stdin (pickled) and write back ``("ok", pngs)`` or ``("error", text)``,
+    until stdin ends.
 
     The answers go to the stdout it was started with; ``sys.stdout`` itself is pointed at stderr, so
     that nothing printed while drawing (a library's warning) can corrupt the stream."""
@@ -72,11 +77,11 @@ def main() -> None:
         pass
     while True:
         try:
-            result = pickle.load(requests)
+            result, names = pickle.load(requests)
         except (EOFError, OSError):  # the parent is done (or gone)
             return
         try:
-            answer = ("ok", draw_in_process(result))
+            answer = ("ok", draw_in_process(result, names))
         except Exception as exc:  # the parent draws again and reports the error itself
             answer = ("error", f"{type(exc).__name__}: {exc}")
         try:
@@ -86,21 +91,27 @@ def main() -> None:
             return
 
 
+def _write(pipe, data: bytes) -> None:
+    """Write and flush; a worker that died meanwhile shows as an EOF when its answer is read."""
+    try:
+        pipe.write(data)
+        pipe.flush()
+    except (OSError, ValueError):
+        pass
+
+
 class PlotWorker:
     """A process that draws the figures of one ``analyze`` run.
-
-    Use as a context manager around the run: starting costs the parent a few milliseconds,
-    ``draw`` sends the result and returns a callable that waits for the PNGs, ``close`` ends the
-    worker whatever state it is in (also when reading the firing failed and nothing is drawn).
 
     A plain child process (``python -m srbfdp.report.plot_worker``) talking pickles over its
     stdin and stdout, not :mod:`multiprocessing`: a spawned multiprocessing child imports the
     parent's ``__main__`` again, which would run a caller's unguarded script a second time.
+    Use as a context manager; ``close`` ends the process whatever state it is in.
     """
 
     def __init__(self) -> None:
         self._proc = None
-        self.used = False  # True once the worker, not the parent, drew the figures
+        self.used = False  # True once the worker, not the parent, drew its figures
 
     def __enter__(self) -> "PlotWorker":
         import subprocess
@@ -119,21 +130,28 @@ class PlotWorker:
             self._proc = None
         return self
 
-    def draw(self, result: "AnalysisResult") -> Callable[[], dict[str, bytes]]:
-        """Start drawing the figures of ``result``; the callable returned waits for their PNG bytes,
-        keyed by file name under ``plots/`` (drawn here if the worker failed)."""
+    def draw(self, result: "AnalysisResult", names: Sequence[str] | None = None) -> Callable[[], dict[str, bytes]]:
+        """Start drawing the figures of ``result`` (those of ``names``); the callable returned waits
+        for their PNG bytes, keyed by file name under ``plots/`` (drawn here if the worker failed)."""
+        import threading
+
         proc = self._proc
-        sent = False
+        sending = None
         if proc is not None:
             try:
-                pickle.dump(result, proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
-                proc.stdin.flush()
-                sent = True
-            except (OSError, ValueError, TypeError, AttributeError, pickle.PicklingError):  # gone, or no pickle
+                data = pickle.dumps((result, names), protocol=pickle.HIGHEST_PROTOCOL)
+            except (TypeError, AttributeError, pickle.PicklingError):  # no pickle: draw here
                 self.close()
+            else:
+                # the pipe holds 64 kB and a worker still warming up reads nothing yet: write from a
+                # thread (the write releases the GIL) instead of blocking the tables behind it
+                sending = threading.Thread(target=_write, args=(proc.stdin, data), daemon=True)
+                sending.start()
 
         def wait() -> dict[str, bytes]:
-            if sent and self._proc is not None:
+            if sending is not None:
+                sending.join()
+            if sending is not None and self._proc is not None:
                 try:
                     status, payload = pickle.load(self._proc.stdout)
                 except (EOFError, OSError, pickle.UnpicklingError, ValueError):  # died or was killed
@@ -142,7 +160,7 @@ class PlotWorker:
                     self.used = True
                     return payload
                 self.close()
-            return draw_in_process(result)
+            return draw_in_process(result, names)
 
         return wait
 

@@ -23,7 +23,7 @@ from ..units import IN2, LBF, MPA, PSI
 from .decimate import decimate_for_plot, decimate_many
 from .html import breach_threshold_m2, fmt_sig
 
-__all__ = ["analysis_figures", "figure_png", "new_figure", "display_units", "DPI"]
+__all__ = ["ANALYSIS_FIGURES", "analysis_figures", "figure_png", "new_figure", "display_units", "DPI"]
 
 DPI = 110
 N_OUT = 4000
@@ -310,11 +310,15 @@ def residuals_figure(result: AnalysisResult) -> Figure:
     return fig
 
 
-def analysis_figures(result: AnalysisResult) -> dict[str, Figure]:
-    """The four figures of ``analyze``, keyed by file name under ``plots/``."""
-    return {
-        "pressure.png": pressure_figure(result),
-        "hole_area.png": hole_area_figure(result),
-        "thrust.png": thrust_figure(result),
-        "residuals.png": residuals_figure(result),
-    }
+#: the figures of ``analyze`` by file name under ``plots/``, in the page's order
+ANALYSIS_FIGURES = {
+    "pressure.png": pressure_figure,
+    "hole_area.png": hole_area_figure,
+    "thrust.png": thrust_figure,
+    "residuals.png": residuals_figure,
+}
+
+
+def analysis_figures(result: AnalysisResult, names=None) -> dict[str, Figure]:
+    """The four figures of ``analyze`` (or those of ``names``), keyed by file name under ``plots/``."""
+    return {name: draw(result) for name, draw in ANALYSIS_FIGURES.items() if names is None or name in names}
