@@ -89,8 +89,15 @@ def main():
         write_csv(firing, path)
         w_r, c_r, run = median_of(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False), args.repeat)
         n = len(run.series.predictions)
-        print(f"predict --replay 0.6 s --to 8 s ({n} cut-offs, 1000 samples each, with the whole-trace analysis): "
-              f"wall {w_r:.3f} s, CPU {c_r:.3f} s ({w_r / n:.3f} s per cut-off)")
+        print(f"predict --replay 0.6 s --to 8 s ({n} cut-offs, 1000 samples each, with the whole-trace analysis), "
+              f"in one process: wall {w_r:.3f} s, CPU {c_r:.3f} s ({w_r / n:.3f} s per cut-off)")
+        # as the CLI runs it: every other cut-off's analysis in a side process (CPU here is this process's only)
+        w_s, c_s, run_s = median_of(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False,
+                                                        side_process=True), args.repeat)
+        same = all(a.forecast.at_to() == b.forecast.at_to()
+                   for a, b in zip(run.series.predictions, run_s.series.predictions))
+        print(f"  with the side process (the CLI): wall {w_s:.3f} s, this process's CPU {c_s:.3f} s; "
+              f"{w_r / w_s:.2f}x; the same predictions: {same}")
     if not args.accuracy:
         return
 

@@ -450,7 +450,7 @@ def predict(
     reader = _reader(time_col, pressure_col, thrust_col, time_unit, pressure_unit, thrust_unit, pressure_gauge, thrust_file, despike, sheet, rate, pressure_columns=pressure_columns, thrust_columns=thrust_columns)
     run = run_predict(firing, motor_path=motor, at=at_s, horizon=parse_time(horizon, "--horizon"), to=parse_time(to, "--to"),
                       model=model, samples=samples, out=out, force=force, reader=reader,
-                      replay=parse_time(replay, "--replay"), at_list=at_list)
+                      replay=parse_time(replay, "--replay"), at_list=at_list, side_process=True)
     from .commands.display import print_prediction
 
     print_prediction(run, _console())

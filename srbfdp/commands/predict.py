@@ -30,13 +30,18 @@ class PredictRun:
     series: PredictionSeries
     report: Path | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    side_analyses: int = 0  # the cut-offs whose data the side process analysed
 
 
 def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, model="auto", samples=1000, out=None,
                 force=False, reader=None, replay=None, at_list=None, *, write: bool = True, seed: int | None = 0,
-                compare: bool = True) -> PredictRun:
+                compare: bool = True, side_process: bool = False) -> PredictRun:
     """``srbfdp predict``: read, predict from the data up to ``at`` (or each of ``at_list``, or
-    every ``replay`` seconds), score where the data continue, write the report folder."""
+    every ``replay`` seconds), score where the data continue, write the report folder.
+
+    ``side_process`` (the CLI's choice on two cores or more): with several cut-offs, a second
+    process (:mod:`.side_process`), started before the firing is read, analyses every other
+    cut-off's data while this one fits and forecasts; the predictions are the same either way."""
     tt = _time.perf_counter()
     out_dir = Path(out) if out is not None else default_report_dir(firing_path, "predict")
     check_request(model=model, horizon=horizon, to=to)  # the prediction's own rules, before any reading
@@ -58,47 +63,70 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
     mpath = Path(motor_path) if motor_path else beside_design(firing_path)
     if write:
         check_target(out_dir, force, "predict", inputs=[firing_path, mpath, getattr(reader, "thrust_path", None)])
-    motor = load_motor(mpath)
-    firing = read(firing_path, reader, motor.ambient_pressure)
-    if to is not None:  # the span past the earliest cut-off, now that the data's clock is known
-        first = (float(firing.time[0]) if replay is not None else min(at_list) if at_list
-                 else float(firing.time[-1]) if at is None else float(at))
-        if to - first > MAX_HORIZON_S:
-            raise OptionError(f"{to:g} s is {to - first:g} s past the cut-off ({first:g} s), longer than the limit "
-                              f"of {MAX_HORIZON_S:g} s", field="forecast end")
-        if to > first:
-            check_forecast_budget(samples, to - first, step, field="samples", error=OptionError)
-    if replay is not None:
-        span = (float(firing.time[-1]) if to is None else min(float(to), float(firing.time[-1]))) - float(firing.time[0])
-        if span / replay > MAX_CUTOFFS:
-            raise OptionError(f"steps of {replay:g} s over {span:g} s of data give more than {MAX_CUTOFFS} cut-offs; "
-                              "choose a longer step", field="replay step")
-    timings = {"read_s": _time.perf_counter() - tt}
-    full = None
-    need_full = replay is not None or (at is not None and at < firing.time[-1] - 1e-9) or bool(at_list)
-    if need_full:
-        from ..diagnose.analysis import analyze_firing
+    several = replay is not None or len(at_list or ()) > 1
+    with _side_process(side_process and several) as side:
+        motor = load_motor(mpath)
+        firing = read(firing_path, reader, motor.ambient_pressure)
+        if to is not None:  # the span past the earliest cut-off, now that the data's clock is known
+            first = (float(firing.time[0]) if replay is not None else min(at_list) if at_list
+                     else float(firing.time[-1]) if at is None else float(at))
+            if to - first > MAX_HORIZON_S:
+                raise OptionError(f"{to:g} s is {to - first:g} s past the cut-off ({first:g} s), longer than the limit "
+                                  f"of {MAX_HORIZON_S:g} s", field="forecast end")
+            if to > first:
+                check_forecast_budget(samples, to - first, step, field="samples", error=OptionError)
+        if replay is not None:
+            span = (float(firing.time[-1]) if to is None else min(float(to), float(firing.time[-1]))) - float(firing.time[0])
+            if span / replay > MAX_CUTOFFS:
+                raise OptionError(f"steps of {replay:g} s over {span:g} s of data give more than {MAX_CUTOFFS} cut-offs; "
+                                  "choose a longer step", field="replay step")
+        timings = {"read_s": _time.perf_counter() - tt}
+        full = None
+        need_full = replay is not None or (at is not None and at < firing.time[-1] - 1e-9) or bool(at_list)
+        if need_full:
+            from ..diagnose.analysis import analyze_firing
 
-        full = analyze_firing(firing, motor)
-    cuts: list[float | None]
-    if replay is not None:
-        cuts = replay_cutoffs(firing, full, float(replay), to)
-    elif at_list:
-        cuts = sorted(float(a) for a in at_list)
-    else:
-        cuts = [at]
-    with _progress_bar(len(cuts) if len(cuts) > 1 else 0) as advance:
-        series = predict_series(firing, motor, cuts, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
-                                compare=compare, full=full, progress=advance)
-    timings["predict_s"] = _time.perf_counter() - tt - timings["read_s"]
-    report = None
-    if write:
-        report = write_prediction_report(series, out_dir, force=force, timings=timings,
-                                         inputs={"firing": str(firing_path), "motor": str(mpath), "at_s": at,
-                                                 "at_list_s": at_list, "replay_s": replay, "horizon_s": horizon,
-                                                 "to_s": to, "model": model, "samples": samples,
-                                                 "reader": reader.as_dict() if reader is not None else {}})
-    return PredictRun(series=series, report=report, timings=timings)
+            full = analyze_firing(firing, motor)
+        cuts: list[float | None]
+        if replay is not None:
+            cuts = replay_cutoffs(firing, full, float(replay), to)
+        elif at_list:
+            cuts = sorted(float(a) for a in at_list)
+        else:
+            cuts = [at]
+        with _progress_bar(len(cuts) if len(cuts) > 1 else 0) as advance:
+            series = predict_series(firing, motor, cuts, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
+                                    compare=compare, full=full, progress=advance,
+                                    analyse_elsewhere=None if side is None else _elsewhere(side))
+        timings["predict_s"] = _time.perf_counter() - tt - timings["read_s"]
+        report = None
+        if write:
+            report = write_prediction_report(series, out_dir, force=force, timings=timings,
+                                             inputs={"firing": str(firing_path), "motor": str(mpath), "at_s": at,
+                                                     "at_list_s": at_list, "replay_s": replay, "horizon_s": horizon,
+                                                     "to_s": to, "model": model, "samples": samples,
+                                                     "reader": reader.as_dict() if reader is not None else {}})
+        return PredictRun(series=series, report=report, timings=timings, side_analyses=0 if side is None else side.ran)
+
+
+def _side_process(wanted: bool):
+    """A :class:`~.side_process.SideProcess` preloading the analysis, when wanted and a second core
+    runs it; else a context that yields None."""
+    from contextlib import nullcontext
+
+    if wanted:
+        from .side_process import SideProcess, worth_a_side_process
+
+        if worth_a_side_process():
+            return SideProcess(preload=("srbfdp.diagnose.analysis",))
+    return nullcontext()
+
+
+def _elsewhere(side):
+    """The ``analyse_elsewhere`` hook of :func:`~srbfdp.prognose.predict.predict_series`."""
+    from ..diagnose.analysis import analyze_firing
+
+    return lambda cut, motor, options: side.submit(analyze_firing, cut, motor, options)
 
 
 @contextmanager

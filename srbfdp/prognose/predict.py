@@ -504,7 +504,8 @@ class PredictionSeries:
 
 def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = None, horizon: float | None = None,
                    model: str = "auto", samples: int = 1000, seed: int | None = 0, compare: bool = True,
-                   full: AnalysisResult | None = None, progress=None) -> PredictionSeries:
+                   full: AnalysisResult | None = None, progress=None,
+                   analyse_elsewhere=None) -> PredictionSeries:
     """Predict from each cut-off (``None`` = the end of the data) and score each against ``full``,
     the analysis of the whole trace, where there is one. Pure library call; ``progress(i, n)``,
     when given, is called after each cut-off (a progress bar's advance).
@@ -512,14 +513,28 @@ def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = Non
     Each cut-off analyses the data up to it again (``analyze_firing`` on the cut): that keeps every
     prediction causal, as the on-board algorithm would have had it (about a third of a cut-off's
     time); cut-offs that keep the same samples share one analysis. What is carried from one
-    cut-off to the next is each law's posterior maximum, the start of its optimiser (``warm``)."""
+    cut-off to the next is each law's posterior maximum, the start of its optimiser (``warm``).
+
+    ``analyse_elsewhere(cut, motor, options)``, optional, starts ``analyze_firing`` of a cut-off's
+    data somewhere else (a second process) and returns a callable waiting for the result (None
+    if it failed: then it is analysed here); every other cut-off is sent there up front, in
+    order, as those analyses do not depend on the fits."""
     preds = []
     cuts = list(cuts)
+    ahead: dict[int, Any] = {}
+    if analyse_elsewhere is not None and len(cuts) > 1:
+        for i in range(1, len(cuts), 2):
+            at_i = float(firing.time[-1]) if cuts[i] is None else float(cuts[i])
+            cut = _cut(firing, at_i)
+            if cut.time.size >= 50:
+                ahead[i] = analyse_elsewhere(cut, motor, AnalyzeOptions(web_calibration=False))
     analysed: dict[int, AnalysisResult] = {}  # by the number of samples a cut-off keeps: the same data, one analysis
     for i, c in enumerate(cuts):
         kept = int(np.searchsorted(firing.time, (float(firing.time[-1]) if c is None else float(c)) + 1e-12, side="right"))
+        given = ahead[i]() if i in ahead else None  # waited for in the order sent
         p = predict_firing(firing, motor, c, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
-                           compare=compare, warm=preds[-1].maxima if preds else None, cut_analysis=analysed.get(kept))
+                           compare=compare, warm=preds[-1].maxima if preds else None,
+                           cut_analysis=analysed.get(kept, given))
         if p.analysis is not None:
             analysed[kept] = p.analysis
         ev = evaluate(p, full, firing) if full is not None else {"available": False,
