@@ -39,8 +39,8 @@ def test_worker_draws_the_same_images_as_this_process(result):
 
 def test_a_killed_worker_means_drawing_here(result):
     with PlotWorker() as worker:
-        worker._proc.kill()
-        worker._proc.wait()
+        worker._side._proc.kill()
+        worker._side._proc.wait()
         pngs = worker.draw(result)()
         assert not worker.used
     assert pngs.keys() == draw_in_process(result).keys()
@@ -49,14 +49,14 @@ def test_a_killed_worker_means_drawing_here(result):
 def test_a_worker_killed_while_drawing_means_drawing_here(result):
     with PlotWorker() as worker:
         pending = worker.draw(result)
-        worker._proc.kill()
+        worker._side._proc.kill()
         pngs = pending()
     assert len(pngs) == 4
 
 
 def test_close_leaves_no_process(result):
     worker = PlotWorker().__enter__()
-    proc = worker._proc
+    proc = worker._side._proc
     assert proc.poll() is None
     worker.close()
     assert proc.poll() is not None

@@ -1,4 +1,4 @@
-"""The side process (srbfdp.commands.side_process) and ``predict --replay`` on two processes.
+"""The side process (srbfdp.numerics.side_process) and ``predict --replay`` on two processes.
 
 The side process must answer calls in the order they were sent, give None (the caller does the
 work) for anything that goes wrong, leave no process behind, and change no prediction.
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from srbfdp.commands.predict import run_predict
-from srbfdp.commands.side_process import SideProcess
+from srbfdp.numerics.side_process import SideProcess
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRING = ROOT / "sample_firings" / "forward_breach.csv"

@@ -14,9 +14,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import OptionError
-from ..io.limits import MAX_CUTOFFS, MAX_HORIZON_S, MAX_SAMPLES, check_count, check_forecast_budget
+from ..io.limits import (
+    MAX_CUTOFFS,
+    MAX_HORIZON_S,
+    MAX_SAMPLES,
+    check_count,
+    check_forecast_budget,
+)
 from ..prognose.forecast import forecast
-from ..prognose.predict import PredictionSeries, check_request, predict_series, replay_cutoffs
+from ..prognose.predict import (
+    PredictionSeries,
+    check_request,
+    predict_series,
+    replay_cutoffs,
+)
 from ..report.prognosis import write_prediction_report
 from .common import beside_design, check_target, default_report_dir, load_motor, read
 
@@ -40,7 +51,7 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
     every ``replay`` seconds), score where the data continue, write the report folder.
 
     ``side_process`` (the CLI's choice on two cores or more): with several cut-offs, a second
-    process (:mod:`.side_process`), started before the firing is read, analyses every other
+    process (:mod:`srbfdp.numerics.side_process`), started before the firing is read, analyses every other
     cut-off's data while this one fits and forecasts; the predictions are the same either way."""
     tt = _time.perf_counter()
     out_dir = Path(out) if out is not None else default_report_dir(firing_path, "predict")
@@ -110,12 +121,12 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
 
 
 def _side_process(wanted: bool):
-    """A :class:`~.side_process.SideProcess` preloading the analysis, when wanted and a second core
+    """A :class:`~srbfdp.numerics.side_process.SideProcess` preloading the analysis, when wanted and a second core
     runs it; else a context that yields None."""
     from contextlib import nullcontext
 
     if wanted:
-        from .side_process import SideProcess, worth_a_side_process
+        from ..numerics.side_process import SideProcess, worth_a_side_process
 
         if worth_a_side_process():
             return SideProcess(preload=("srbfdp.diagnose.analysis",))
@@ -137,7 +148,13 @@ def _progress_bar(n: int):
         yield None
         return
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
     with Progress(TextColumn("predict: cut-offs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=Console(stderr=True), transient=True) as bar:

@@ -20,18 +20,16 @@ machine, ``srbfdp batch`` (already one process per firing) and library calls dra
 
 from __future__ import annotations
 
-import os
-import pickle
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ..results import AnalysisResult
 
-__all__ = ["PlotWorker", "draw_in_process", "main", "worth_a_worker"]
+__all__ = ["PlotWorker", "draw_in_process", "worth_a_worker"]
 
 
-def draw_in_process(result: "AnalysisResult", names: Sequence[str] | None = None) -> dict[str, bytes]:
+def draw_in_process(result: AnalysisResult, names: Sequence[str] | None = None) -> dict[str, bytes]:
     """The figures of ``analyze`` (those of ``names``) as PNG bytes, drawn here (imports
     matplotlib). The figures are on their own Agg canvases, not pyplot's: nothing to close."""
     from .plots import analysis_figures, figure_png
@@ -41,11 +39,9 @@ def draw_in_process(result: "AnalysisResult", names: Sequence[str] | None = None
 
 def worth_a_worker() -> bool:
     """A worker pays off only with a second core to run it on."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        cores = os.cpu_count() or 1
-    return cores > 1
+    from ..numerics.side_process import worth_a_side_process
+
+    return worth_a_side_process()
 
 
 def _warm_up() -> None:
@@ -57,130 +53,45 @@ def _warm_up() -> None:
     fig.canvas.draw()
 
 
-def main() -> None:
-    """A worker (``python -m srbfdp.report.plot_worker``): warm up, then draw each ``(result,
-    names)`` read from stdin (pickled) and write back ``("ok", pngs)`` or ``("error", text)``,
-    until stdin ends.
-
-    The answers go to the stdout it was started with; ``sys.stdout`` itself is pointed at stderr, so
-    that nothing printed while drawing (a library's warning) can corrupt the stream."""
-    import signal
-    import sys
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent decides
-    answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
-    sys.stdout = sys.stderr
-    requests = sys.stdin.buffer
-    try:
-        _warm_up()
-    except Exception:  # a broken matplotlib fails the drawing below, and the parent reports it
-        pass
-    while True:
-        try:
-            result, names = pickle.load(requests)
-        except (EOFError, OSError):  # the parent is done (or gone)
-            return
-        try:
-            answer = ("ok", draw_in_process(result, names))
-        except Exception as exc:  # the parent draws again and reports the error itself
-            answer = ("error", f"{type(exc).__name__}: {exc}")
-        try:
-            pickle.dump(answer, answers, protocol=pickle.HIGHEST_PROTOCOL)
-            answers.flush()
-        except OSError:
-            return
-
-
-def _write(pipe, data: bytes) -> None:
-    """Write and flush; a worker that died meanwhile shows as an EOF when its answer is read."""
-    try:
-        pipe.write(data)
-        pipe.flush()
-    except (OSError, ValueError):
-        pass
-
-
 class PlotWorker:
-    """A process that draws the figures of one ``analyze`` run.
-
-    A plain child process (``python -m srbfdp.report.plot_worker``) talking pickles over its
-    stdin and stdout, not :mod:`multiprocessing`: a spawned multiprocessing child imports the
-    parent's ``__main__`` again, which would run a caller's unguarded script a second time.
-    Use as a context manager; ``close`` ends the process whatever state it is in.
-    """
+    """A :class:`~srbfdp.numerics.side_process.SideProcess` that draws the figures of one
+    ``analyze`` run: it imports the figure code when started and loads the font with its first
+    call, then draws what :meth:`draw` sends. Use as a context manager; ``close`` ends it
+    whatever state it is in (also when reading the firing failed and nothing is drawn)."""
 
     def __init__(self) -> None:
-        self._proc = None
-        self.used = False  # True once the worker, not the parent, drew its figures
+        from ..numerics.side_process import SideProcess
 
-    def __enter__(self) -> "PlotWorker":
-        import subprocess
-        import sys
-        from pathlib import Path
+        self._side = SideProcess(preload=("srbfdp.report.plots",))
+        self._warm = None
+        self.used = False  # True once the worker, not the main process, drew the figures
 
-        package_root = str(Path(__file__).resolve().parents[2])  # the worker imports this srbfdp
-        env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
-        try:
-            self._proc = subprocess.Popen(
-                [sys.executable, "-m", "srbfdp.report.plot_worker"], stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE, env=env, close_fds=True,
-            )
-        except OSError:  # no worker (no fork/exec here): draw in-process
-            self._proc = None
+    def __enter__(self) -> PlotWorker:
+        self._side.__enter__()
+        self._warm = self._side.submit(_warm_up)
         return self
 
-    def draw(self, result: "AnalysisResult", names: Sequence[str] | None = None) -> Callable[[], dict[str, bytes]]:
+    def draw(self, result: AnalysisResult, names: Sequence[str] | None = None) -> Callable[[], dict[str, bytes]]:
         """Start drawing the figures of ``result`` (those of ``names``); the callable returned waits
         for their PNG bytes, keyed by file name under ``plots/`` (drawn here if the worker failed)."""
-        import threading
-
-        proc = self._proc
-        sending = None
-        if proc is not None:
-            try:
-                data = pickle.dumps((result, names), protocol=pickle.HIGHEST_PROTOCOL)
-            except (TypeError, AttributeError, pickle.PicklingError):  # no pickle: draw here
-                self.close()
-            else:
-                # the pipe holds 64 kB and a worker still warming up reads nothing yet: write from a
-                # thread (the write releases the GIL) instead of blocking the tables behind it
-                sending = threading.Thread(target=_write, args=(proc.stdin, data), daemon=True)
-                sending.start()
+        pending = self._side.submit(draw_in_process, result, names)
 
         def wait() -> dict[str, bytes]:
-            if sending is not None:
-                sending.join()
-            if sending is not None and self._proc is not None:
-                try:
-                    status, payload = pickle.load(self._proc.stdout)
-                except (EOFError, OSError, pickle.UnpicklingError, ValueError):  # died or was killed
-                    status, payload = "error", None
-                if status == "ok":
-                    self.used = True
-                    return payload
-                self.close()
-            return draw_in_process(result, names)
+            if self._warm is not None:  # its answer comes first
+                self._warm()
+                self._warm = None
+            pngs = pending()
+            if pngs is None:
+                return draw_in_process(result, names)
+            self.used = True
+            return pngs
 
         return wait
 
     def close(self) -> None:
-        proc, self._proc = self._proc, None
-        if proc is None:
-            return
-        for pipe in (proc.stdin, proc.stdout):
-            try:
-                pipe.close()
-            except OSError:
-                pass
-        # it holds no file and nothing to flush: end it now rather than wait out its
-        # interpreter's teardown (half a second with matplotlib loaded)
-        proc.kill()
-        proc.wait()
+        self._side.close()
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
 
-if __name__ == "__main__":
-    main()

@@ -1,9 +1,10 @@
 """A second Python process that runs calls for this one: the second core for independent work.
 
-``predict --replay`` analyses the data up to each cut-off again (about 0.3 s a cut-off on a
-12 s firing); those analyses do not depend on one another, so a side process takes every other
-one while this process fits and forecasts. It is a plain child (``python -m
-srbfdp.commands.side_process``) that reads ``(function, args, kwargs)`` pickles on its stdin and
+Two users: ``analyze`` draws its figures there (:mod:`srbfdp.report.plot_worker`: matplotlib is
+imported and the figures drawn while the main process reads, analyses and writes), and
+``predict --replay`` analyses every other cut-off's data there while the main process fits and
+forecasts (about 0.3 s a cut-off on a 12 s firing). It is a plain child (``python -m
+srbfdp.numerics.side_process``) that reads ``(function, args, kwargs)`` pickles on its stdin and
 writes ``("ok", result)`` or ``("error", text)`` on its stdout, in order: not
 :mod:`multiprocessing`, whose spawned children import the caller's ``__main__`` again and
 would run an unguarded script twice.
@@ -22,7 +23,7 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["SideProcess", "worth_a_side_process", "main"]
+__all__ = ["SideProcess", "main", "worth_a_side_process"]
 
 
 def worth_a_side_process() -> bool:
@@ -73,7 +74,7 @@ def main() -> None:
                 return
 
 
-def _writer(pipe, requests: "queue.Queue[bytes | None]") -> None:
+def _writer(pipe, requests: queue.Queue[bytes | None]) -> None:
     """Write the requests in the order they were queued (one thread: two would race for the pipe
     and could swap two requests); ``None`` ends it. A child that died shows as an EOF when its
     answer is read."""
@@ -104,7 +105,7 @@ class SideProcess:
         self._next_answer = 0
         self.ran = 0  # calls the side process answered with a result
 
-    def __enter__(self) -> "SideProcess":
+    def __enter__(self) -> SideProcess:
         import subprocess
         import sys
         from pathlib import Path
@@ -113,7 +114,7 @@ class SideProcess:
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
         try:
-            self._proc = subprocess.Popen([sys.executable, "-m", "srbfdp.commands.side_process", *self.preload],
+            self._proc = subprocess.Popen([sys.executable, "-m", "srbfdp.numerics.side_process", *self.preload],
                                           stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, close_fds=True)
         except OSError:
             self._proc = None
