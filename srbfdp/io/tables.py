@@ -69,10 +69,39 @@ class Columns:
         """Forget a column (the caller took its array over): its memory goes with the last reference."""
         self._data.pop(name, None)
 
+    def items(self):
+        return self._data.items()
+
+    def __iter__(self):
+        return iter(self._data)
+
     def to_frame(self) -> pd.DataFrame:
         import pandas as pd
 
         return pd.DataFrame(self._data, copy=False)
+
+    to_pandas = to_frame
+
+    def to_arrow(self):
+        """A pyarrow Table sharing the columns' memory, NaN as null (an empty CSV cell, as pandas
+        writes it). Float columns are wrapped as buffers: ``pa.array`` of a numpy array imports
+        pandas to check for a Series (0.4 s)."""
+        import pyarrow as pa
+
+        arrays = []
+        for v in self._data.values():
+            if v.dtype != np.float64:
+                arrays.append(pa.array(v))
+                continue
+            v = np.ascontiguousarray(v)
+            nan = np.isnan(v)
+            n_null = int(nan.sum())
+            validity = pa.py_buffer(np.packbits(~nan, bitorder="little")) if n_null else None
+            arrays.append(pa.Array.from_buffers(pa.float64(), len(v), [validity, pa.py_buffer(v)], null_count=n_null))
+        return pa.Table.from_arrays(arrays, names=self.columns)
+
+    def __repr__(self) -> str:
+        return f"Columns({len(self)} rows: {', '.join(self.columns)})"
 
 
 @dataclass

@@ -1,78 +1,18 @@
 """Tables of an analysis with the column names of docs/cli.md, 'Report folder' (SI, unit in the name).
 
-A :class:`Table` is named float64 columns of one length, nothing more: ``analyze`` builds and
-writes its tables without importing pandas (0.4 s of start-up); ``to_pandas`` gives a DataFrame.
+A table is :class:`~srbfdp.io.tables.Columns` (named float64 arrays of one length, the readers'
+pandas-free table; ``Table`` here): ``analyze`` builds and writes its tables without importing
+pandas (0.4 s of start-up); ``to_pandas`` gives a DataFrame, ``to_arrow`` a pyarrow Table.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
-
 import numpy as np
 
+from ..io.tables import Columns as Table
 from ..results import AnalysisResult
 
 __all__ = ["HOLE_AREA_COLUMNS", "THRUST_COLUMNS", "Table", "hole_area_table", "thrust_table", "analysis_tables"]
-
-
-class Table:
-    """Named columns of equal length, in order: ``table["time_s"]`` an array, ``table.columns``
-    the names, ``len(table)`` the rows (as for a DataFrame)."""
-
-    __slots__ = ("_data", "_rows")
-
-    def __init__(self, data: Mapping[str, np.ndarray]):
-        cols = {str(k): np.asarray(v) for k, v in data.items()}
-        lengths = {v.shape for v in cols.values()}
-        if len(lengths) > 1 or any(len(s) != 1 for s in lengths):
-            raise ValueError(f"table columns must be 1-D of one length, got {sorted(lengths)}")
-        self._data = cols
-        self._rows = next(iter(lengths))[0] if lengths else 0
-
-    @property
-    def columns(self) -> list[str]:
-        return list(self._data)
-
-    def __len__(self) -> int:
-        return self._rows
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self._data[name]
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._data
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def items(self):
-        return self._data.items()
-
-    def to_arrow(self):
-        """A pyarrow Table sharing the columns' memory, NaN as null (an empty CSV cell, as pandas
-        writes it). Float columns are wrapped as buffers: ``pa.array`` of a numpy array imports
-        pandas to check for a Series (0.4 s)."""
-        import pyarrow as pa
-
-        arrays = []
-        for v in self._data.values():
-            if v.dtype != np.float64:
-                arrays.append(pa.array(v))
-                continue
-            v = np.ascontiguousarray(v)
-            nan = np.isnan(v)
-            n_null = int(nan.sum())
-            validity = pa.py_buffer(np.packbits(~nan, bitorder="little")) if n_null else None
-            arrays.append(pa.Array.from_buffers(pa.float64(), len(v), [validity, pa.py_buffer(v)], null_count=n_null))
-        return pa.Table.from_arrays(arrays, names=self.columns)
-
-    def to_pandas(self):
-        import pandas
-
-        return pandas.DataFrame(self._data, copy=False)
-
-    def __repr__(self) -> str:
-        return f"Table({len(self)} rows: {', '.join(self.columns)})"
 
 HOLE_AREA_COLUMNS = (
     "time_s",
