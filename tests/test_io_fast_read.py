@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from reader_helpers import assert_same_firing, full_read
 
 import srbfdp.io.firing as firing_mod
 import srbfdp.io.tables as tables_mod
@@ -28,21 +29,6 @@ def _trace(n=2000, seed=3):
     return t, p, f, rng
 
 
-def _full_read(monkeypatch, path, **kw):
-    with monkeypatch.context() as m:
-        m.setattr(tables_mod, "_read_csv_arrow", lambda *a, **k: None)
-        m.setattr(firing_mod, "_projection", lambda *a, **k: None)
-        return read_firing(path, **kw)
-
-
-def _same(a, b):
-    np.testing.assert_array_equal(a.time, b.time, err_msg="time")
-    np.testing.assert_array_equal(a.pressure, b.pressure, err_msg="pressure")
-    np.testing.assert_array_equal(a.thrust, b.thrust, err_msg="thrust")
-    assert a.columns == b.columns and a.units == b.units, f"{a.columns} {a.units} vs {b.columns} {b.units}"
-    assert a.notes == b.notes, f"notes differ:\n{a.notes}\n{b.notes}"
-
-
 def test_parquet_reads_only_the_used_columns(tmp_path, monkeypatch):
     t, p, f, rng = _trace()
     cols = {"aux01_V": rng.standard_normal(t.size), "time_s": t, "pressure_Pa": p}
@@ -54,7 +40,7 @@ def test_parquet_reads_only_the_used_columns(tmp_path, monkeypatch):
     assert list(table.frame.columns) == ["time_s", "pressure_Pa", "thrust_N"], list(table.frame.columns)
     assert table.names == list(cols), "names must list every column of the file"
     got = read_firing(path)
-    _same(got, _full_read(monkeypatch, path))
+    assert_same_firing(got, full_read(monkeypatch, path))
     np.testing.assert_array_equal(got.pressure, p)
 
 
@@ -65,7 +51,7 @@ def test_parquet_projection_keeps_equal_candidates_for_the_value_check(tmp_path,
     pd.DataFrame({"time_s": t, "pressure (Pa)": p, "pressure (psi)": p / 6894.757293168361, "thrust_N": f,
                   "aux_V": rng.standard_normal(t.size)}).to_parquet(path)
     got = read_firing(path)
-    _same(got, _full_read(monkeypatch, path))
+    assert_same_firing(got, full_read(monkeypatch, path))
     assert any("hold the same channel" in n for n in got.notes), got.notes
 
 
@@ -86,7 +72,7 @@ def test_csv_by_pyarrow_equals_the_numbers_written(tmp_path, monkeypatch):
     np.testing.assert_array_equal(table.frame["Time (ms)"].to_numpy(), np.array([float(repr(x)) for x in (t * 1e3).tolist()]))
     monkeypatch.setattr(tables_mod, "_read_csv_arrow", real)
     got = read_firing(path)
-    ref = _full_read(monkeypatch, path)
+    ref = full_read(monkeypatch, path)
     np.testing.assert_allclose(got.pressure, ref.pressure, rtol=1e-15, atol=0)
     np.testing.assert_allclose(got.time, ref.time, rtol=1e-15, atol=0)
     assert got.columns == ref.columns and got.units == ref.units

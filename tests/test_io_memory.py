@@ -13,10 +13,10 @@ import tracemalloc
 import numpy as np
 import pandas as pd
 import pytest
+from reader_helpers import assert_same_firing, full_read
 from scipy import ndimage
 
 import srbfdp.io.cleaning as cleaning
-import srbfdp.io.firing as firing_mod
 import srbfdp.io.tables as tables_mod
 from srbfdp.io.firing import read_firing
 
@@ -28,28 +28,6 @@ def _trace(n, seed=3):
     p = 101325.0 + 5e6 * burn + 2e3 * rng.standard_normal(n)
     f = 800.0 * burn + 1.5 * rng.standard_normal(n)
     return t, p, f, rng
-
-
-def _pandas_read(monkeypatch, path, **kw):
-    """The reference: the full pandas read (no projection, no pyarrow CSV reader)."""
-    with monkeypatch.context() as m:
-        m.setattr(tables_mod, "_read_csv_arrow", lambda *a, **k: None)
-        m.setattr(firing_mod, "_projection", lambda *a, **k: None)
-        return read_firing(path, **kw)
-
-
-def _same(a, b):
-    np.testing.assert_array_equal(a.time, b.time)
-    np.testing.assert_array_equal(a.pressure, b.pressure)
-    if a.thrust is None or b.thrust is None:
-        assert a.thrust is None and b.thrust is None
-    else:
-        np.testing.assert_array_equal(a.thrust, b.thrust)
-    assert a.columns == b.columns and a.units == b.units
-    assert a.notes == b.notes, f"{a.notes}\n{b.notes}"
-    assert (a.flags is None) == (b.flags is None)
-    if a.flags is not None:
-        np.testing.assert_array_equal(a.flags, b.flags)
 
 
 IMPORTS = textwrap.dedent("""
@@ -98,12 +76,12 @@ def test_numpy_read_equals_the_pandas_read(tmp_path, monkeypatch, case):
     pd.DataFrame(cols).to_parquet(path, index=False)
     got = read_firing(path)
     assert isinstance(got.pressure, np.ndarray)
-    _same(got, _pandas_read(monkeypatch, path))
+    assert_same_firing(got, full_read(monkeypatch, path))
     for kw in ({"despike": True}, {"pressure_gauge": True}):
-        _same(read_firing(path, **kw), _pandas_read(monkeypatch, path, **kw))
+        assert_same_firing(read_firing(path, **kw), full_read(monkeypatch, path, **kw))
     csv = tmp_path / "f.csv"  # the pyarrow CSV reader: the same numpy path
     pd.DataFrame(cols).to_csv(csv, index=False)
-    _same(read_firing(csv), _pandas_read(monkeypatch, csv))
+    assert_same_firing(read_firing(csv), full_read(monkeypatch, csv))
 
 
 def test_integer_column_with_nulls_in_a_later_row_group_reads_as_pandas_does(tmp_path):
@@ -127,7 +105,7 @@ def test_one_column_for_two_roles_is_not_converted_twice(tmp_path, monkeypatch):
     pd.DataFrame({"t (ms)": t * 1e3, "P (psi)": p / 6894.757293168361}).to_parquet(path, index=False)
     kw = {"pressure_col": "P (psi)", "thrust_col": "P (psi)", "thrust_unit": "lbf"}
     got = read_firing(path, **kw)
-    _same(got, _pandas_read(monkeypatch, path, **kw))
+    assert_same_firing(got, full_read(monkeypatch, path, **kw))
     np.testing.assert_allclose(got.pressure, p, rtol=1e-12)
 
 
