@@ -85,8 +85,11 @@ def analyze(
     if write:
         check_target(out_dir, force, "analyze",
                      inputs=[firing_path, mpath, (reader or ReaderOptions()).thrust_path, options_path, *(calibrate_on or [])])
+    from ..numerics.side_process import on_second_core
+    from ..report.plot_worker import PlotWorker  # the figure code itself loads only in the worker
+
     # the figures' worker starts first: it imports matplotlib while this process reads and analyses
-    with _plot_worker(write and plots and plot_process) as worker:
+    with on_second_core(write and plots and plot_process, PlotWorker) as worker:
         tick("reading")
         motor = load_motor(mpath)
         ballistic_inputs = _ballistic_inputs(motor, propellant_mass)
@@ -124,19 +127,6 @@ def analyze(
                                            draw=worker.draw if worker is not None else None)
             timings["write_s"] = _time.perf_counter() - t2
         return AnalyzeRun(result=result, motor=motor, report=report, timings=timings)
-
-
-def _plot_worker(wanted: bool):
-    """A :class:`~srbfdp.report.plot_worker.PlotWorker` when wanted and a second core runs it, else a
-    context that yields None (the figures are then drawn in this process)."""
-    from contextlib import nullcontext
-
-    if wanted:
-        from ..report.plot_worker import PlotWorker, worth_a_worker
-
-        if worth_a_worker():
-            return PlotWorker()
-    return nullcontext()
 
 
 def _ballistic_inputs(motor: Motor, propellant_mass: float | None) -> dict[str, Any]:

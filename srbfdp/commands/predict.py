@@ -75,7 +75,9 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
     if write:
         check_target(out_dir, force, "predict", inputs=[firing_path, mpath, getattr(reader, "thrust_path", None)])
     several = replay is not None or len(at_list or ()) > 1
-    with _side_process(side_process and several) as side:
+    from ..numerics.side_process import SideProcess, on_second_core
+
+    with on_second_core(side_process and several, lambda: SideProcess(preload=("srbfdp.diagnose.analysis",))) as side:
         motor = load_motor(mpath)
         firing = read(firing_path, reader, motor.ambient_pressure)
         if to is not None:  # the span past the earliest cut-off, now that the data's clock is known
@@ -118,19 +120,6 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
                                                      "to_s": to, "model": model, "samples": samples,
                                                      "reader": reader.as_dict() if reader is not None else {}})
         return PredictRun(series=series, report=report, timings=timings, side_analyses=0 if side is None else side.ran)
-
-
-def _side_process(wanted: bool):
-    """A :class:`~srbfdp.numerics.side_process.SideProcess` preloading the analysis, when wanted and a second core
-    runs it; else a context that yields None."""
-    from contextlib import nullcontext
-
-    if wanted:
-        from ..numerics.side_process import SideProcess, worth_a_side_process
-
-        if worth_a_side_process():
-            return SideProcess(preload=("srbfdp.diagnose.analysis",))
-    return nullcontext()
 
 
 def _elsewhere(side):

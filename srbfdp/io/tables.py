@@ -75,12 +75,10 @@ class Columns:
     def __iter__(self):
         return iter(self._data)
 
-    def to_frame(self) -> pd.DataFrame:
+    def to_pandas(self) -> pd.DataFrame:
         import pandas as pd
 
         return pd.DataFrame(self._data, copy=False)
-
-    to_pandas = to_frame
 
     def to_arrow(self):
         """A pyarrow Table sharing the columns' memory, NaN as null (an empty CSV cell, as pandas
@@ -117,7 +115,7 @@ class RawTable:
     @property
     def frame(self) -> pd.DataFrame:
         """The table as a pandas DataFrame (imports pandas; the reader itself uses ``data``)."""
-        return self.data.to_frame() if isinstance(self.data, Columns) else self.data
+        return self.data.to_pandas() if isinstance(self.data, Columns) else self.data
 
     @property
     def rows(self) -> int:

@@ -23,7 +23,7 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["SideProcess", "main", "worth_a_side_process"]
+__all__ = ["SideProcess", "main", "on_second_core", "worth_a_side_process"]
 
 
 def worth_a_side_process() -> bool:
@@ -33,6 +33,14 @@ def worth_a_side_process() -> bool:
     except (AttributeError, OSError):  # not on Linux
         cores = os.cpu_count() or 1
     return cores > 1
+
+
+def on_second_core(wanted: bool, make: Callable[[], Any]):
+    """``make()`` (a side process, or something built on one) when wanted and a second core runs
+    it, else a context that yields None: the caller then does the work itself."""
+    from contextlib import nullcontext
+
+    return make() if wanted and worth_a_side_process() else nullcontext()
 
 
 def main() -> None:

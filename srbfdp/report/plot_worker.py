@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ..results import AnalysisResult
 
-__all__ = ["PlotWorker", "draw_in_process", "worth_a_worker"]
+__all__ = ["PlotWorker", "draw_in_process"]
 
 
 def draw_in_process(result: AnalysisResult, names: Sequence[str] | None = None) -> dict[str, bytes]:
@@ -35,13 +35,6 @@ def draw_in_process(result: AnalysisResult, names: Sequence[str] | None = None) 
     from .plots import analysis_figures, figure_png
 
     return {name: figure_png(fig) for name, fig in analysis_figures(result, names).items()}
-
-
-def worth_a_worker() -> bool:
-    """A worker pays off only with a second core to run it on."""
-    from ..numerics.side_process import worth_a_side_process
-
-    return worth_a_side_process()
 
 
 def _warm_up() -> None:
