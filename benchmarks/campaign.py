@@ -645,6 +645,9 @@ def main(argv=None) -> int:
                     help="page whose campaign block to regenerate; its figures go to the folder of the page's name")
     ap.add_argument("--score-only", action="store_true",
                     help="score an existing DIR again: no firing is made, the reports are read as they are")
+    ap.add_argument("--reanalyse", action="store_true",
+                    help="with --score-only: analyse DIR's firings again (the analysis changed), then score")
+    ap.add_argument("--no-plots", action="store_true", help="the reports without figures (faster; the scores are the same)")
     a = ap.parse_args(argv)
     from srbfdp.commands.common import load_motor
     from srbfdp.validation.campaign_priors import PRIORS_TEXT
@@ -658,7 +661,7 @@ def main(argv=None) -> int:
     if a.score_only:
         if not firings.is_dir():
             raise SystemExit(f"{firings}: no firings to score (run without --score-only first)")
-        rows = existing_rows(reports)
+        rows = None if a.reanalyse else existing_rows(reports)
     elif firings.exists() and any(firings.iterdir()):
         raise SystemExit(f"{firings} is not empty; give a new --out (or --score-only)")
     else:
@@ -668,7 +671,8 @@ def main(argv=None) -> int:
     if rows is None:  # a fresh campaign, or --score-only on firings never analysed: run the batch
         from srbfdp.commands.batch.run import run_batch
 
-        rows = run_batch(firings, out=reports, jobs=a.jobs, force=not a.score_only).rows
+        rows = run_batch(firings, out=reports, jobs=a.jobs, force=a.reanalyse or not a.score_only,
+                         plots=not a.no_plots).rows
         print(f"batch: {len(rows)} firings in {time.perf_counter() - t1:.1f} s (--jobs {a.jobs})", flush=True)
     else:
         print(f"read {len(rows)} existing reports from {reports} (not analysed again)", flush=True)

@@ -58,6 +58,9 @@ class Reconstruction:
     active: np.ndarray  # bool mask: between ignition and burnout, where s_h is meaningful
     model_sigma: np.ndarray | None = None  # relative one-sigma of s_et from calibration and design shape
     flow_scale: np.ndarray | float = 1.0  # the nominal s_et/s_t divided out (scalar or along the web)
+    # the reading's own 95 % bound where hole_area_hi was raised to the hole a firing with no breach
+    # found cannot exclude (None: hole_area_hi is the reading's) [m2]
+    hole_area_read_hi: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -84,6 +87,9 @@ class Breach:
     onset_interval_s: tuple[float, float] | None = None  # 5-95 % interval of the onset [s]
     # smallest final hole the firing could reveal, fraction of the throat, by onset web fraction
     detection_limit: dict[str, float] = field(default_factory=dict)
+    # with no breach found: the largest hole the data cannot exclude at the end of the analysed burn
+    # (95 % quantile given a breach), fraction of the throat [-]; None when a breach is reported
+    hole_not_excluded: float | None = None
 
 
 @dataclass(frozen=True)

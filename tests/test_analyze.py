@@ -106,6 +106,24 @@ def test_nominal_firing_shows_no_breach(motor):
         assert res.fault_mode == "nominal"
 
 
+def test_without_a_breach_found_the_band_reaches_the_hole_not_excluded(motor):
+    """A hole too small to report (its final area about 1 % of the throat, under the 2 % smallest
+    breach of interest) is not a breach, but the band holds it: its top is the largest hole the data
+    cannot exclude, and the reading's own band is kept for what needs its noise."""
+    site = motor.site("side_wall")
+    fault = FaultSpec(site=site, onset=6.0, initial_radius=5e-4, delay=0.2, erosion_rate=2.5e-4)
+    sim = simulate(motor, rate=1000, fault=fault)
+    assert 0.005 < sim.hole_area.max() / motor.nozzle.throat_area < 0.02
+    res = analyze_firing(measured(sim, seed=5), motor)
+    rec, b = res.reconstruction, res.breach
+    assert not b.detected
+    act = rec.active
+    inside = (sim.hole_area >= rec.hole_area_lo) & (sim.hole_area <= rec.hole_area_hi)
+    assert inside[act & (sim.time >= fault.onset)].mean() > 0.9
+    assert np.all(rec.hole_area_hi[act] >= rec.hole_area_read_hi[act])
+    assert sim.hole_area.max() / motor.nozzle.throat_area <= b.hole_not_excluded < 0.2
+
+
 def test_quasi_steady_variant_also_reconstructs(motor):
     spec = dict(FAULTS["side_wall"])
     fault = FaultSpec(site=motor.site(spec.pop("site")), **spec)

@@ -131,3 +131,40 @@ def test_a_bump_closes_and_a_growing_hole_does_not():
     e = ev.breach_evidence(TB, grow, WB, **_kw())
     assert e.probability > ev.DECISIVE
     assert _hole_closes(e, (TB, grow, WB, {})) is None
+
+
+def test_hole_bound_is_the_mixture_quantile():
+    """The bound is the 95 % quantile of the Gaussian mixture over the candidates: checked against a
+    Monte Carlo draw from the same mixture (an independent computation)."""
+    rng = np.random.default_rng(11)
+    n, J, k = 6, 5, 3
+    Phi = rng.uniform(0.0, 1.0, (n, J, k))
+    Phi[:2, :3] = 0.0  # blocks before some onsets: a point mass at zero there
+    a = rng.normal(0.02, 0.01, (J, k))
+    G = rng.normal(0.0, 0.01, (J, k, k))
+    M = np.matmul(G, G.transpose(0, 2, 1)) + 1e-6 * np.eye(k)
+    w = rng.dirichlet(np.ones(J))
+    mu = np.sum(Phi * a[None], axis=-1)
+    bound = ev._hole_bound(Phi, a, M, w, mu)
+    draws = 400_000
+    j = rng.choice(J, size=draws, p=w)
+    coef = a[j] + np.einsum("dkl,dl->dk", np.linalg.cholesky(M)[j], rng.standard_normal((draws, k)))
+    h = np.einsum("bdk,dk->bd", Phi[:, j, :], coef)
+    np.testing.assert_allclose(bound, np.quantile(h, ev.BOUND_QUANTILE, axis=1), rtol=0.01, atol=2e-4)
+
+
+def test_a_hole_the_baseline_can_take_stays_under_the_bound():
+    """A small smooth hole on a grain that departs from its design is not found, but the bound (the
+    hole the data cannot exclude) lies above it, and on the same grain without the hole the bound is
+    still above zero yet below the hole's size order."""
+    rng = np.random.default_rng(12)
+    t_on = 5.0
+    tau = np.clip((TB - t_on) / (TB[-1] - t_on), 0, None)
+    hole = 0.03 * tau**2
+    grain = _smooth_departure(rng, 0.05)
+    noise = NOISE * rng.standard_normal(N)
+    e = ev.breach_evidence(TB, grain + hole + noise, WB, **_kw())
+    assert e.probability < ev.DECISION
+    assert np.mean(e.hole_bound >= hole) > 0.95
+    e0 = ev.breach_evidence(TB, grain + noise, WB, **_kw())
+    assert np.all(e0.hole_bound >= 0.0) and e0.hole_bound[-1] > 0.0

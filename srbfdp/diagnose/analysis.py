@@ -277,6 +277,12 @@ def analyze_firing(
         fm = replace(fm, mode="case_breach+nozzle_anomaly",
                      reason=f"{fm.reason}; and a case breach beside it: the hole read against the throat the load "
                             f"cell shows holds the evidence of a breach (probability {ev[1].probability:.3g})")
+    if not detected and ev is not None and ev[1].hole_bound is not None:
+        # no breach found: the band reaches the largest hole the data cannot exclude (the 95 % quantile
+        # of the hole given a breach), so a hole the baseline could take stays inside it
+        bound = np.interp(t, ev[1].block_time, ev[1].hole_bound) * s_t0
+        rec = replace(rec, hole_area_read_hi=rec.hole_area_hi,
+                      hole_area_hi=np.where(rec.active, np.maximum(rec.hole_area_hi, bound), rec.hole_area_hi))
     hole = np.where(rec.active | (t > t[rec.active][-1] if rec.active.any() else False), rec.hole_area, 0.0)
     if rec.active.any():  # nothing is read before the chamber settled
         before = t < t[rec.active][0]
@@ -297,6 +303,8 @@ def analyze_firing(
         probability=(ev[1].probability if ev is not None else None),
         onset_interval_s=(tuple(ev[1].onset_interval_s) if detected and ev[1].onset_interval_s else None),
         detection_limit=(ev[1].detection_limit if ev is not None else {}),
+        hole_not_excluded=(float(max(ev[1].hole_bound[-1], 0.0))
+                           if not detected and ev is not None and ev[1].hole_bound is not None else None),
         max_hole_area_m2=float(max(hole[i_max], 0.0)) if rec.active.any() else 0.0,
         time_of_max_s=float(t[i_max]) if detected else None,
         site=(site.name if (detected and site is not None) else None),

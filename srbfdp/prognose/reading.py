@@ -63,7 +63,9 @@ def reading_at_cutoff(analysis) -> Reading | None:
     t = np.asarray(rec.time)[act]
     sel = t >= t[-1] - READING_WINDOW_S
     hole = np.asarray(rec.hole_area)[act][sel]
-    half = 0.25 * (np.asarray(rec.hole_area_hi) - np.asarray(rec.hole_area_lo))[act][sel]
+    # the reading's own band, not the bound of a hole it cannot exclude (which is no noise)
+    hi = rec.hole_area_read_hi if rec.hole_area_read_hi is not None else rec.hole_area_hi
+    half = 0.25 * (np.asarray(hi) - np.asarray(rec.hole_area_lo))[act][sel]
     ms = rec.model_sigma
     model_sigma = float(np.median(np.broadcast_to(ms, act.shape)[act][sel])) if ms is not None else 0.0
     # the band's sigma is sensor noise (independent from sample to sample: it averages down over

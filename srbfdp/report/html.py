@@ -40,7 +40,8 @@ CAPTIONS = {
     "pressure.png": "Measured chamber pressure against the nominal (no-hole) model of the design; "
                     "the shaded span is the analysis window (ignition to the tail-off knee).",
     "hole_area.png": "Case-breach hole area s_h = s_et - s_t reconstructed by Algorithm C, with its "
-                     "uncertainty band inside the analysis window; after the window the last value is held. "
+                     "90 % band inside the analysis window (with no breach found, its top is the largest hole "
+                     "the data cannot exclude); after the window the last value is held. "
                      "A hole area is never negative: the line, the band and the held value are drawn clipped "
                      "at 0. The dashed red line is the detector's breach threshold (2 % of the nozzle throat "
                      "unless set otherwise): a nominal firing stays under it or is not significant.",
@@ -296,6 +297,10 @@ def verdict_facts(summary: Mapping[str, Any], hole: Mapping[str, Any] | None = N
             rel = "below" if shown < threshold else "above, but not significant against"
             facts.append(("Hole area", f"largest estimate {_area_short(shown)}, {rel} the breach threshold "
                                        f"{_area_short(threshold)}"))
+        bound = _num(b.get("hole_not_excluded_fraction_of_throat"))
+        if bound is not None:
+            facts.append(("Not excluded", f"a hole of up to {_pct(bound, 2)} of the nozzle throat by the burnout (95 %: "
+                                          "what a breach the baseline could take may hide; the band's top)"))
     return facts
 
 

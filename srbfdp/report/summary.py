@@ -205,6 +205,8 @@ def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> di
             "probability": b.probability,
             "onset_interval_s": list(b.onset_interval_s) if b.onset_interval_s else None,
             "detection_limit_fraction_of_throat": dict(b.detection_limit),
+            # no breach found: the largest hole the data cannot exclude at the end of the burn (95 %)
+            "hole_not_excluded_fraction_of_throat": b.hole_not_excluded,
             "max_hole_area_m2": b.max_hole_area_m2,
             "time_of_max_s": b.time_of_max_s,
             "max_hole_fraction_of_throat": _hole_fraction_of_throat(result),
