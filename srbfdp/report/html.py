@@ -39,12 +39,12 @@ _HANDLED = {
 CAPTIONS = {
     "pressure.png": "Measured chamber pressure against the nominal (no-hole) model of the design; "
                     "the shaded span is the analysis window (ignition to the tail-off knee).",
-    "hole_area.png": "Case-breach hole area s_h = s_et - s_t reconstructed by Algorithm C, with its "
+    "hole_area.png": ("Case-breach hole area s_h = s_et - s_t reconstructed by Algorithm C, with its "
                      "90 % band inside the analysis window (with no breach found, its top is the largest hole "
                      "the data cannot exclude); after the window the last value is held. "
                      "A hole area is never negative: the line, the band and the held value are drawn clipped "
                      "at 0. The dashed red line is the detector's breach threshold (2 % of the nozzle throat "
-                     "unless set otherwise): a nominal firing stays under it or is not significant.",
+                     "unless set otherwise): a nominal firing stays under it or is not significant."),
     "thrust.png": "Measured thrust against the load-cell model: nozzle thrust F_N plus the hole jet F_h "
                   "projected on the motor axis for the diagnosed site.",
     "residuals.png": "Top: pressure residual against the nominal model. Bottom: excess of the effective "
