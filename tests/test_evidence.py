@@ -168,3 +168,18 @@ def test_a_hole_the_baseline_can_take_stays_under_the_bound():
     assert np.mean(e.hole_bound >= hole) > 0.95
     e0 = ev.breach_evidence(TB, grain + noise, WB, **_kw())
     assert np.all(e0.hole_bound >= 0.0) and e0.hole_bound[-1] > 0.0
+
+
+def test_the_scale_mixture_spares_a_small_hole_the_occam_factor_of_a_large_one(monkeypatch):
+    """A clear 2 %-of-the-throat hole: with one broad coefficient scale (0.3) the Bayes factor pays
+    for the prior volume of holes ten times larger; over the log-uniform scales it does not, so its
+    log Bayes factor is larger by about the log of that volume ratio per column (several nats)."""
+    rng = np.random.default_rng(13)
+    t_on = 6.0
+    tau = np.clip((TB - t_on) / (TB[-1] - t_on), 0, None)
+    x = np.where(TB >= t_on, 0.02 * tau, 0.0) + NOISE * rng.standard_normal(N)
+    mixed = ev.breach_evidence(TB, x, WB, **_kw())
+    monkeypatch.setattr(ev, "HOLE_SCALES", (0.3,))
+    broad = ev.breach_evidence(TB, x, WB, **_kw())
+    assert mixed.log_bayes_factor > broad.log_bayes_factor + 3.0
+    assert mixed.detection_limit["onset_at_50%_of_web"] < broad.detection_limit["onset_at_50%_of_web"]

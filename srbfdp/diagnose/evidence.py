@@ -14,7 +14,7 @@ fractions w_b = R_b / web:
 with e_b ~ N(0, sigma^2) the block noise, t_B the last block [s], phi_k the growth columns of one
 hole family (``HOLE_FAMILIES``: tau, tau^2, tau^3, or the hinges max(tau - k, 0) at k = 0, 0.1, ...,
 0.9, a slope that may change at tenths of the time left; H1 averages over both), the hole coefficients a ~ N(0, s_h^2 I)
-(``HOLE_SCALE``, a fraction of the throat) and the baseline f a Gaussian process (Rasmussen &
+(``HOLE_SCALES``: s_h log-uniform over a grid, a fraction of the throat) and the baseline f a Gaussian process (Rasmussen &
 Williams 2006, Ch. 2):
 
     f ~ GP(0, s_c^2 + m(w) m(w') exp(-(w - w')^2 / (2 l^2)) + e(w) e(w'))
@@ -75,8 +75,11 @@ HOLE_FAMILIES = (("power", (1.0, 2.0, 3.0)), ("hinge", tuple(k / 10.0 for k in r
 FAMILY_WEIGHTS = (0.8, 0.2)
 #: Columns of the widest family (narrower ones are padded with zero columns, which change nothing).
 NCOL = 1 + max(len(k) for _, k in HOLE_FAMILIES)
-#: One-sigma of each hole coefficient (the step, each slope change), a fraction of the throat [-].
-HOLE_SCALE = 0.3
+#: One-sigma of each hole coefficient (the step, each slope change), a fraction of the throat [-]: a
+#: log-uniform prior over these scales, so a hole of 1 % of the throat pays no Occam factor sized for
+#: one of 30 % (one fixed scale made every small hole improbable a priori, and the evidence against
+#: a breach on a firing whose hole lies below its detection limit overconfident).
+HOLE_SCALES = tuple(float(v) for v in np.geomspace(0.01, 0.4, 6))
 #: Smallest one-sigma shape uncertainty of the design's S_b(R) relative to itself [-].
 SHAPE_FLOOR = 0.05
 #: Correlation length of the design curve's shape error, as a fraction of the web [-].
@@ -336,22 +339,32 @@ def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: fl
     Wj = W.transpose(1, 0, 2)  # (J, n, NCOL): batched matrix products below, not einsum loops
     A = np.matmul(Wj.transpose(0, 2, 1), Wj)  # Phi^T C0^-1 Phi, (J, NCOL, NCOL)
     b1 = np.matmul(Wj.transpose(0, 2, 1), y1)  # Phi^T C0^-1 x, (J, NCOL)
-    s2 = HOLE_SCALE**2
-    M = np.linalg.inv(A + np.eye(NCOL) / s2)
-    a1 = np.matmul(M, b1[..., None])[..., 0]  # posterior hole coefficients per candidate
-    _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
     # a hole only opens: the prior is N(0, S) restricted to a hole >= 0 at CHECK_TAU, so the Bayes
     # factor takes the posterior probability of that region (the product of its marginals, an
     # approximation) over its prior probability
     checks, log_prior_open = opened
-    h_q1 = np.matmul(checks, a1[..., None])[..., 0]
-    sd_q = np.sqrt(np.maximum(np.sum(np.matmul(checks, M) * checks, axis=-1), 1e-300))
-    quad = 0.5 * np.sum(b1 * a1, axis=1)  # the same for -x
+    per_scale = []  # (M, a1, log Bayes factor without the region term, h_q1, sd_q) per hole scale
+    for scale in HOLE_SCALES:
+        s2 = scale**2
+        M_s = np.linalg.inv(A + np.eye(NCOL) / s2)
+        a_s = np.matmul(M_s, b1[..., None])[..., 0]  # posterior hole coefficients per candidate
+        _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
+        h_q1 = np.matmul(checks, a_s[..., None])[..., 0]
+        sd_q = np.sqrt(np.maximum(np.sum(np.matmul(checks, M_s) * checks, axis=-1), 1e-300))
+        per_scale.append((M_s, a_s, -0.5 * logdet + 0.5 * np.sum(b1 * a_s, axis=1), h_q1, sd_q))  # quad: same for -x
     out = []
     for sg in signs:
-        a = sg * a1
-        log_region = np.sum(_log_ndtr(sg * h_q1 / sd_q), axis=1) - log_prior_open
-        log_bc = -0.5 * logdet + quad + log_region + log_weight
+        # each candidate's Bayes factor is the mean over the hole scales (a log-uniform prior on the
+        # scale); its hole posterior the scales' mixture, moment-matched to one Gaussian
+        logs = np.stack([base + np.sum(_log_ndtr(sg * hq / sd), axis=1) for _, _, base, hq, sd in per_scale])
+        top = np.max(logs, axis=0)
+        ws = np.exp(logs - top)
+        norm = ws.sum(axis=0)
+        ws /= norm
+        log_bc = top + np.log(norm / len(HOLE_SCALES)) - log_prior_open + log_weight
+        a = sg * sum(w[:, None] * a_s for w, (_, a_s, _, _, _) in zip(ws, per_scale))
+        M = sum(w[:, None, None] * (M_s + sg * sg * a_s[:, :, None] * a_s[:, None, :])
+                for w, (M_s, a_s, _, _, _) in zip(ws, per_scale)) - a[:, :, None] * a[:, None, :]
         c_max = float(np.max(log_bc))
         log_b = c_max + float(np.log(np.mean(np.exp(log_bc - c_max))))
         odds = np.log(prior / (1.0 - prior)) + log_b
@@ -399,12 +412,14 @@ def _detection_limit(tb, wb, L, prior: float) -> dict[str, float]:
     For a hole growing linearly from zero at the onset to A at the last block, x = A phi, the
     expected log Bayes factor at its true onset is -1/2 log det(I + S A_c) + 1/2 A^2 q_c with
     q_c = phi^T C0^-1 Phi_c M_c Phi_c^T C0^-1 phi (noise averaged out); A solves it equal to the
-    log odds the decision needs.
+    log odds the decision needs. Over the hole scales the mean Bayes factor is at least its largest
+    term over their number, so the limit is the smallest over the scales of the one that needs
+    log(number of scales) more (conservative).
     """
     # the polynomial family's Bayes factor alone, diluted by the average over the families (conservative)
-    need = np.log(DECISION / (1 - DECISION)) - np.log(prior / (1 - prior)) - np.log(FAMILY_WEIGHTS[0])
+    need = (np.log(DECISION / (1 - DECISION)) - np.log(prior / (1 - prior)) - np.log(FAMILY_WEIGHTS[0])
+            + np.log(len(HOLE_SCALES)))
     out: dict[str, float] = {}
-    s2 = HOLE_SCALE**2
     for frac in (0.5, 0.9):
         if not (wb[0] < frac < wb[-1]):
             continue
@@ -416,11 +431,14 @@ def _detection_limit(tb, wb, L, prior: float) -> dict[str, float]:
         phi = Phi[:, 1] / max(Phi[-1, 1], 1e-12)
         Z = _cho_solve(L, Phi)
         A = Phi.T @ Z
-        M = np.linalg.inv(A + np.eye(NCOL) / s2)
         g = Z.T @ phi
-        q = float(g @ M @ g)
-        _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
-        out[f"onset_at_{frac:.0%}_of_web"] = float(np.sqrt(max(2.0 * need + logdet, 0.0) / max(q, 1e-300)))
+        sizes = []
+        for scale in HOLE_SCALES:
+            M = np.linalg.inv(A + np.eye(NCOL) / scale**2)
+            q = float(g @ M @ g)
+            _, logdet = np.linalg.slogdet(np.eye(NCOL) + scale**2 * A)
+            sizes.append(np.sqrt(max(2.0 * need + logdet, 0.0) / max(q, 1e-300)))
+        out[f"onset_at_{frac:.0%}_of_web"] = float(min(sizes))
     return out
 
 
