@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from srbfdp.inference.calibrate import calibrate_firings, eq20_parameter_model
+from srbfdp.inference.calibrate import design_level_sigma, calibrate_firings, eq20_parameter_model
 from srbfdp.inference.pressure_sde import pressure_terms
 from srbfdp.io.design import load_design
 from srbfdp.model.ldpm import chamber_time_constant, simulate
@@ -67,7 +67,11 @@ def test_recovers_a_cstar_with_covering_spread(nominal, off_design, motor):
     # the separate parameters (burn time and tail-off): looser
     assert post.a_scale == pytest.approx(1 / A_OFF, rel=0.015), f"a/a_d: expected {1 / A_OFF:.4f}, got {post.a_scale:.4f}"
     assert post.cstar == pytest.approx(motor.propellant.cstar, rel=0.02), f"c*: expected {motor.propellant.cstar}, got {post.cstar:.1f}"
-    assert post.correlation < -0.5, f"expected ln c*, ln a anti-correlated, got {post.correlation:+.3f}"
+    # the level measures a c* (anti-correlating ln c* and ln a), but only up to the design's own
+    # rho_p S_b / s_t, whose 5 % floor (a bias shared by all firings) loosens the product; the burn
+    # time (a) and the tail-off (c*) do not depend on S_b, so they tighten it again, partly
+    assert post.correlation < 0.0, f"expected ln c*, ln a anti-correlated, got {post.correlation:+.3f}"
+    assert 0.5 * design_level_sigma(off_design) < post.a_cstar_rel_std < design_level_sigma(off_design)
     # the nozzle ablation law of the design is the truth: its speed scale should come out near 1
     assert post.ablation_scale == pytest.approx(1.0, abs=3 * post.ablation_scale_std + 0.02)
 

@@ -101,7 +101,9 @@ SPREAD_METHOD = (
     "burn time; spreads: cluster-robust sandwich over 10 equal-time blocks of the burn and of the "
     "tail-off (Liang & Zeger 1986; batch-means long-run variance, Newey & West 1987) instead of the "
     "white-noise posterior, plus for the level a model discrepancy equal to the block means of its "
-    "residual, counted as one effective sample (Kennedy & O'Hagan 2001; Brynjarsdottir & O'Hagan 2014)")
+    "residual, counted as one effective sample (Kennedy & O'Hagan 2001; Brynjarsdottir & O'Hagan 2014), "
+    "and the design's rho_p S_b / s_t level uncertainty (burning area at least 5 %, density, throat) as one "
+    "bias shared by every firing, marginalised")
 
 
 @dataclass(frozen=True)
@@ -484,10 +486,28 @@ def _quasi_steady_level(t, p, motor, bw, terms, rate_scale, with_ablation=False,
                     float(slope * (ts[-1] - ts[0]) / mean), float(np.sqrt(sig_d2)) / mean)
 
 
+#: Smallest one-sigma of the design's burning-area level the calibration assumes [-]: the same
+#: judgement as the breach evidence's shape floor (a cast grain's S_b(R) is rarely known to better
+#: than a few percent; srbfdp.diagnose.evidence.SHAPE_FLOOR).
+BURN_AREA_LEVEL_FLOOR = 0.05
+
+
+def design_level_sigma(motor: Motor) -> float:
+    """Relative one-sigma of rho_p S_b / s_t of the design [-], a bias shared by every firing of it.
+
+    The quasi-steady level p^(1-n) = a rho_p c* S_b / s_t measures a c* only up to the design's
+    rho_p S_b / s_t: its burning area (``uncertainty.burn_area``, at least
+    :data:`BURN_AREA_LEVEL_FLOOR`), density and throat area (twice the radius' relative one-sigma)
+    in quadrature."""
+    u = motor.uncertainty
+    return float(np.sqrt(max(u.burn_area, BURN_AREA_LEVEL_FLOOR) ** 2 + u.density**2 + (2.0 * u.throat_radius) ** 2))
+
+
 def _add_level(Lam, eta, lv: LevelFit, rate_scale):
-    """The level measures l_c + l_a = ln(rate_scale L) with relative one-sigma level_sd/L."""
+    """The level measures l_c + l_a + b = ln(rate_scale L) with relative one-sigma level_sd/L, b the
+    design's shared level bias (the third parameter, marginalised at the end)."""
     sig = lv.level_sd / lv.level
-    H = np.array([1.0, 1.0])
+    H = np.array([1.0, 1.0, 1.0])
     Lam += np.outer(H, H) / sig ** 2
     eta += H * np.log(rate_scale * lv.level) / sig ** 2
 
@@ -529,9 +549,11 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
     rate_scale = float(np.exp(np.mean(np.log(f_ws))))  # abar/a_d, common to all firings
     notes: list[str] = []
 
-    # information form over l = (ln c*/c*_d, ln a/a_d)
-    Lam = np.eye(2) / prior_std ** 2
-    eta = np.zeros(2)
+    # information form over l = (ln c*/c*_d, ln a/a_d) and b, the design's level bias (rho_p S_b / s_t
+    # off its design value, the same for every firing): b adds to every level measurement, and
+    # marginalising it puts its variance once into a_ref*c*, however many firings are pooled
+    Lam = np.diag([prior_std ** -2, prior_std ** -2, design_level_sigma(motor) ** -2])
+    eta = np.zeros(3)
     evidence: list[FiringEvidence] = []
     dyn_incs, dyn_vf, dyn_info = [], [], []
     for t, p, src, bw, f_w, w_sig, terms, lam, h, regime, fnotes in prep:
@@ -614,9 +636,10 @@ def calibrate_firings(firings, motor: Motor, *, prior_std: float = PRIOR_STD,
     order = {src: i for i, (_, _, src, *_) in enumerate(prep)}
     evidence.sort(key=lambda e: order[e.source])
 
-    cov_l = np.linalg.inv(Lam)
-    cov_l = 0.5 * (cov_l + cov_l.T)
-    mean_l = cov_l @ eta
+    cov_all = np.linalg.inv(Lam)
+    cov_all = 0.5 * (cov_all + cov_all.T)
+    mean_l = (cov_all @ eta)[:2]
+    cov_l = cov_all[:2, :2]  # the level bias b marginalised
     sd_l = np.sqrt(np.diag(cov_l))
     corr = float(cov_l[0, 1] / (sd_l[0] * sd_l[1]))
     H = np.array([1.0, 1.0])
