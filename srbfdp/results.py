@@ -61,6 +61,7 @@ class Reconstruction:
     # the reading's own 95 % bound where hole_area_hi was raised to the hole a firing with no breach
     # found cannot exclude (None: hole_area_hi is the reading's) [m2]
     hole_area_read_hi: np.ndarray | None = None
+    hole_area_read_lo: np.ndarray | None = None  # and its 5 % bound, where hole_area_lo was widened [m2]
 
 
 @dataclass(frozen=True)

@@ -134,7 +134,7 @@ def test_a_bump_closes_and_a_growing_hole_does_not():
 
 
 def test_hole_bound_is_the_mixture_quantile():
-    """The bound is the 95 % quantile of the Gaussian mixture over the candidates: checked against a
+    """The bounds are the 5 and 95 % quantiles of the Gaussian mixture over the candidates: checked against a
     Monte Carlo draw from the same mixture (an independent computation)."""
     rng = np.random.default_rng(11)
     n, J, k = 6, 5, 3
@@ -145,12 +145,13 @@ def test_hole_bound_is_the_mixture_quantile():
     M = np.matmul(G, G.transpose(0, 2, 1)) + 1e-6 * np.eye(k)
     w = rng.dirichlet(np.ones(J))
     mu = np.sum(Phi * a[None], axis=-1)
-    bound = ev._hole_bound(Phi, a, M, w, mu)
+    lo, bound = ev._hole_quantiles(Phi, a, M, w, mu)
     draws = 400_000
     j = rng.choice(J, size=draws, p=w)
     coef = a[j] + np.einsum("dkl,dl->dk", np.linalg.cholesky(M)[j], rng.standard_normal((draws, k)))
     h = np.einsum("bdk,dk->bd", Phi[:, j, :], coef)
-    np.testing.assert_allclose(bound, np.quantile(h, ev.BOUND_QUANTILE, axis=1), rtol=0.01, atol=2e-4)
+    np.testing.assert_allclose(bound, np.quantile(h, 0.95, axis=1), rtol=0.01, atol=2e-4)
+    np.testing.assert_allclose(lo, np.quantile(h, 0.05, axis=1), rtol=0.01, atol=2e-4)
 
 
 def test_a_hole_the_baseline_can_take_stays_under_the_bound():

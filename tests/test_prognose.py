@@ -235,9 +235,6 @@ def test_forecast_caps_at_site_limit_and_stops_at_burnout(motor):
 # --------------------------------------------------------------------------------------------
 # acceptance (issue 8, 'Must show')
 # --------------------------------------------------------------------------------------------
-@pytest.mark.xfail(reason="issue 13: predict is being reworked (model-error bands, averaging over growth laws); on this "
-                          "commit one of the ten predictions has a zero median, so its relative band width divides by zero",
-                          strict=False)
 def test_acceptance_ten_predictions_physical_model(predictions):
     errs = np.array([(r["phys"]["p50"] - r["truth"]) / r["truth"] for r in predictions])
     cover = [r["phys"]["p05"] <= r["truth"] <= r["phys"]["p95"] for r in predictions]

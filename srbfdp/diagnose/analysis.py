@@ -277,12 +277,19 @@ def analyze_firing(
         fm = replace(fm, mode="case_breach+nozzle_anomaly",
                      reason=f"{fm.reason}; and a case breach beside it: the hole read against the throat the load "
                             f"cell shows holds the evidence of a breach (probability {ev[1].probability:.3g})")
-    if not detected and ev is not None and ev[1].hole_bound is not None:
-        # no breach found: the band reaches the largest hole the data cannot exclude (the 95 % quantile
-        # of the hole given a breach), so a hole the baseline could take stays inside it
-        bound = np.interp(t, ev[1].block_time, ev[1].hole_bound) * s_t0
-        rec = replace(rec, hole_area_read_hi=rec.hole_area_hi,
-                      hole_area_hi=np.where(rec.active, np.maximum(rec.hole_area_hi, bound), rec.hole_area_hi))
+    if ev is not None and ev[1].hole_bound is not None:
+        # the band holds the hole whichever reading is right: no breach found, it reaches the largest
+        # hole the data cannot exclude (the 95 % quantile of the hole given a breach), so a hole the
+        # baseline could take stays inside it; a breach found, it also spans the hole's 5-95 %
+        # given a breach with the baseline marginalised (the reading takes one baseline, the one
+        # conditioned before the onset, which a throat or grain change after it can bias)
+        e1 = ev[1]
+        top = np.maximum(rec.hole_area_hi, np.interp(t, e1.block_time, e1.hole_bound) * s_t0)
+        bottom = (np.minimum(rec.hole_area_lo, np.interp(t, e1.block_time, e1.hole_bound_lo) * s_t0)
+                  if detected else rec.hole_area_lo)
+        rec = replace(rec, hole_area_read_hi=rec.hole_area_hi, hole_area_read_lo=rec.hole_area_lo,
+                      hole_area_hi=np.where(rec.active, top, rec.hole_area_hi),
+                      hole_area_lo=np.where(rec.active, bottom, rec.hole_area_lo))
     hole = np.where(rec.active | (t > t[rec.active][-1] if rec.active.any() else False), rec.hole_area, 0.0)
     if rec.active.any():  # nothing is read before the chamber settled
         before = t < t[rec.active][0]

@@ -112,6 +112,7 @@ class Evidence:
     shape_scale: float = 1.0  # the size multiplier of the shape error the data chose [-]
     length_scale: float = LENGTH_SCALE  # its correlation length, fraction of the web [-]
     hole_bound: np.ndarray | None = None  # 95 % quantile of h | x, H1 at the blocks [-]: the hole not excluded
+    hole_bound_lo: np.ndarray | None = None  # its 5 % quantile [-]
 
     def as_dict(self) -> dict:
         return {
@@ -275,40 +276,43 @@ def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float) -> Evidence:
     var1 = var0 + add + np.clip(f1_j_var, 0.0, None)
     var = prob * var1 + (1 - prob) * var0 + prob * (1 - prob) * (f1 - f0) ** 2
     limit = _detection_limit(tb, wb, L, prior)
-    bound = _hole_bound(Phi, a, M, wts, hole_j)
+    bound_lo, bound = _hole_quantiles(Phi, a, M, wts, hole_j)
     return Evidence(
         probability=prob, log_bayes_factor=log_b, onset_s=onset if prob > 0 else None,
         onset_interval_s=interval, block_time=tb, baseline=f, baseline_sd=np.sqrt(var),
-        hole_given_breach=hole1, hole_bound=bound, noise_sigma=sigma, detection_limit=limit,
+        hole_given_breach=hole1, hole_bound=bound, hole_bound_lo=bound_lo, noise_sigma=sigma, detection_limit=limit,
         shape_scale=float(best["amp"]), length_scale=float(best["length"]),
     )
 
 
-#: The upper quantile of the hole given a breach that bounds the hole the data do not exclude [-].
-BOUND_QUANTILE = 0.95
+#: The quantiles of the hole given a breach that bound the hole the data do not exclude [-].
+BOUND_QUANTILES = (0.05, 0.95)
 
 
-def _hole_bound(Phi, a, M, wts, hole_j, q: float = BOUND_QUANTILE) -> np.ndarray:
-    """The q quantile of the hole h(t_b) given a breach, at every block [-] (fraction of the throat).
+def _hole_quantiles(Phi, a, M, wts, hole_j, qs=BOUND_QUANTILES) -> np.ndarray:
+    """The quantiles ``qs`` of the hole h(t_b) given a breach, at every block, (len(qs), n) [-]
+    (fractions of the throat).
 
     Under H1 and candidate j (a family and an onset) the hole coefficients are N(a_j, M_j) (the
     baseline marginalised: M_j holds how much of a hole the baseline could take), so
     h(t_b) ~ N(Phi_bj a_j, Phi_bj M_j Phi_bj^T); over the candidates it is a mixture with the
-    posterior weights. Its quantile, found by bisection on the mixture's distribution function at
-    all blocks at once, is the largest hole the data cannot exclude at that confidence: what a
-    firing with no breach found may still hide (zero before every likely onset)."""
+    posterior weights. Its quantiles, found by bisection on the mixture's distribution function at
+    all blocks at once; the 95 % one is the largest hole the data cannot exclude at that confidence:
+    what a firing with no breach found may still hide (zero before every likely onset)."""
     from scipy.special import ndtr
 
     keep = wts > 1e-12 * float(np.max(wts))  # candidates of no weight change no quantile
     P, mu, w = Phi[:, keep, :], hole_j[:, keep], wts[keep] / np.sum(wts[keep])
     var = np.sum(np.matmul(P.transpose(1, 0, 2), M[keep]) * P.transpose(1, 0, 2), axis=-1).T  # (n, J)
     sd = np.sqrt(np.maximum(var, 0.0))
-    lo = np.minimum(np.min(mu - 8.0 * sd, axis=1), 0.0)
-    hi = np.max(mu + 8.0 * sd, axis=1) + 1e-12
+    q = np.asarray(qs, dtype=float)[:, None]
+    lo = np.broadcast_to(np.minimum(np.min(mu - 8.0 * sd, axis=1), 0.0), (q.size, mu.shape[0])).copy()
+    hi = np.broadcast_to(np.max(mu + 8.0 * sd, axis=1) + 1e-12, lo.shape).copy()
+    point = sd <= 0.0
     for _ in range(50):  # bisection to 1e-15 of the bracket
         mid = 0.5 * (lo + hi)
-        z = (mid[:, None] - mu) / np.maximum(sd, 1e-300)
-        cdf = np.where(sd > 0.0, ndtr(z), (mid[:, None] >= mu).astype(float)) @ w
+        z = (mid[..., None] - mu) / np.maximum(sd, 1e-300)
+        cdf = np.where(point, (mid[..., None] >= mu).astype(float), ndtr(z)) @ w
         below = cdf < q
         lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
     return hi

@@ -65,7 +65,8 @@ def reading_at_cutoff(analysis) -> Reading | None:
     hole = np.asarray(rec.hole_area)[act][sel]
     # the reading's own band, not the bound of a hole it cannot exclude (which is no noise)
     hi = rec.hole_area_read_hi if rec.hole_area_read_hi is not None else rec.hole_area_hi
-    half = 0.25 * (np.asarray(hi) - np.asarray(rec.hole_area_lo))[act][sel]
+    lo = rec.hole_area_read_lo if rec.hole_area_read_lo is not None else rec.hole_area_lo
+    half = 0.25 * (np.asarray(hi) - np.asarray(lo))[act][sel]
     ms = rec.model_sigma
     model_sigma = float(np.median(np.broadcast_to(ms, act.shape)[act][sel])) if ms is not None else 0.0
     # the band's sigma is sensor noise (independent from sample to sample: it averages down over
