@@ -8,7 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from srbfdp.inference.calibrate import design_level_sigma, calibrate_firings, eq20_parameter_model
+from srbfdp.inference.calibrate import (
+    calibrate_firings,
+    design_level_sigma,
+    eq20_parameter_model,
+)
 from srbfdp.inference.pressure_sde import pressure_terms
 from srbfdp.io.design import load_design
 from srbfdp.model.ldpm import chamber_time_constant, simulate

@@ -299,8 +299,9 @@ def verdict_facts(summary: Mapping[str, Any], hole: Mapping[str, Any] | None = N
                                        f"{_area_short(threshold)}"))
         bound = _num(b.get("hole_not_excluded_fraction_of_throat"))
         if bound is not None:
-            facts.append(("Not excluded", f"a hole of up to {_pct(bound, 2)} of the nozzle throat by the burnout (95 %: "
-                                          "what a breach the baseline could take may hide; the band's top)"))
+            text = (f"a hole of up to {_pct(bound, 2)} of the nozzle throat by the burnout (95 %: what a breach "
+                    "the baseline could take may hide; the band's top)")
+            facts.append(("Not excluded", text))
     return facts
 
 
