@@ -243,7 +243,7 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     # its marginal likelihood (the grid's prior uniform): where two shape errors fit about as well and
     # date the onset differently, the interval holds both; the baseline is the best point's
     best = [dict(b, mix=_grid_mixture(e, onsets.size)) for b, e in zip(best, every)]
-    out = tuple(_posterior(sg * xb, b, tb, wb, onsets, Phi, prior) for sg, b in zip(signs, best))
+    out = tuple(_posterior(sg * xb, b, tb, wb, onsets, Phi, prior, bounds=sg > 0) for sg, b in zip(signs, best))
     return out[0] if single else out
 
 
@@ -262,8 +262,9 @@ def _grid_mixture(every, J: int) -> tuple[float, np.ndarray]:
     return prob, onset
 
 
-def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float) -> Evidence:
-    """The Evidence of one sign from its chosen fit ``best`` of :func:`_fit` (``xb`` of that sign)."""
+def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float, bounds: bool = True) -> Evidence:
+    """The Evidence of one sign from its chosen fit ``best`` of :func:`_fit` (``xb`` of that sign);
+    ``bounds``: also the quantiles of the hole given a breach (the excess' band needs them)."""
     n, J = xb.size, onsets.size
     K, L, sigma = best["K"], best["L"], best["sigma"]
     M, a, log_bc, log_b, prob = (best[k] for k in ("M", "a", "log_bc", "log_b", "prob"))
@@ -301,7 +302,7 @@ def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float) -> Evidence:
     var1 = var0 + add + np.clip(f1_j_var, 0.0, None)
     var = prob * var1 + (1 - prob) * var0 + prob * (1 - prob) * (f1 - f0) ** 2
     limit = _detection_limit(tb, wb, L, prior)
-    bound_lo, bound = _hole_quantiles(Phi, a, M, wts, hole_j)
+    bound_lo, bound = _hole_quantiles(Phi, a, M, wts, hole_j) if bounds else (None, None)
     return Evidence(
         probability=prob, log_bayes_factor=log_b, onset_s=onset if prob > 0 else None,
         onset_interval_s=interval, block_time=tb, baseline=f, baseline_sd=np.sqrt(var),
@@ -326,7 +327,9 @@ def _hole_quantiles(Phi, a, M, wts, hole_j, qs=BOUND_QUANTILES) -> np.ndarray:
     what a firing with no breach found may still hide (zero before every likely onset)."""
     from scipy.special import ndtr
 
-    keep = wts > 1e-12 * float(np.max(wts))  # candidates of no weight change no quantile
+    # the candidates holding all but 1e-9 of the weight (the rest cannot move a 5 or 95 % quantile)
+    order = np.argsort(wts)[::-1]
+    keep = order[: int(np.searchsorted(np.cumsum(wts[order]), 1.0 - 1e-9)) + 1]
     P, mu, w = Phi[:, keep, :], hole_j[:, keep], wts[keep] / np.sum(wts[keep])
     var = np.sum(np.matmul(P.transpose(1, 0, 2), M[keep]) * P.transpose(1, 0, 2), axis=-1).T  # (n, J)
     sd = np.sqrt(np.maximum(var, 0.0))
@@ -334,7 +337,7 @@ def _hole_quantiles(Phi, a, M, wts, hole_j, qs=BOUND_QUANTILES) -> np.ndarray:
     lo = np.broadcast_to(np.minimum(np.min(mu - 8.0 * sd, axis=1), 0.0), (q.size, mu.shape[0])).copy()
     hi = np.broadcast_to(np.max(mu + 8.0 * sd, axis=1) + 1e-12, lo.shape).copy()
     point = sd <= 0.0
-    for _ in range(50):  # bisection to 1e-15 of the bracket
+    for _ in range(36):  # bisection to 1e-11 of the bracket
         mid = 0.5 * (lo + hi)
         z = (mid[..., None] - mu) / np.maximum(sd, 1e-300)
         cdf = np.where(point, (mid[..., None] >= mu).astype(float), ndtr(z)) @ w
@@ -373,13 +376,20 @@ def _fit(K: np.ndarray, sigma: float, xb: np.ndarray, Phi: np.ndarray, prior: fl
     # approximation) over its prior probability
     checks, log_prior_open = opened
     per_scale = []  # (M, a1, log Bayes factor without the region term, h_q1, sd_q) per hole scale
+    # one eigendecomposition A = V diag(lam) V^T serves every scale: (A + I/s^2)^-1 = V diag(1/(lam + 1/s^2)) V^T
+    # and det(I + s^2 A) = prod(1 + s^2 lam)
+    lam, V = np.linalg.eigh(A)
+    lam = np.maximum(lam, 0.0)
+    Vb = np.matmul(V.transpose(0, 2, 1), b1[..., None])[..., 0]  # V^T b, (J, NCOL)
+    CV = np.matmul(checks, V)  # (J, Q, NCOL)
     for scale in HOLE_SCALES:
         s2 = scale**2
-        M_s = np.linalg.inv(A + np.eye(NCOL) / s2)
-        a_s = np.matmul(M_s, b1[..., None])[..., 0]  # posterior hole coefficients per candidate
-        _, logdet = np.linalg.slogdet(np.eye(NCOL) + s2 * A)
+        d = 1.0 / (lam + 1.0 / s2)  # (J, NCOL)
+        M_s = np.matmul(V * d[:, None, :], V.transpose(0, 2, 1))
+        a_s = np.matmul(V, (d * Vb)[..., None])[..., 0]  # posterior hole coefficients per candidate
+        logdet = np.sum(np.log1p(s2 * lam), axis=1)
         h_q1 = np.matmul(checks, a_s[..., None])[..., 0]
-        sd_q = np.sqrt(np.maximum(np.sum(np.matmul(checks, M_s) * checks, axis=-1), 1e-300))
+        sd_q = np.sqrt(np.maximum(np.sum(CV * CV * d[:, None, :], axis=-1), 1e-300))
         per_scale.append((M_s, a_s, -0.5 * logdet + 0.5 * np.sum(b1 * a_s, axis=1), h_q1, sd_q))  # quad: same for -x
     out = []
     for sg in signs:
