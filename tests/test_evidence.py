@@ -184,17 +184,3 @@ def test_the_scale_mixture_spares_a_small_hole_the_occam_factor_of_a_large_one(m
     broad = ev.breach_evidence(TB, x, WB, **_kw())
     assert mixed.log_bayes_factor > broad.log_bayes_factor + 3.0
     assert mixed.detection_limit["onset_at_50%_of_web"] < broad.detection_limit["onset_at_50%_of_web"]
-
-
-def test_the_grid_average_weighs_each_point_by_its_marginal_likelihood():
-    """Two grid points 2 nats apart: the probability and the onset posterior are their average with
-    weights 1/(1+e^-2) and e^-2/(1+e^-2); a point 50 nats behind changes nothing."""
-    J = 4
-    onset_a = np.log(np.array([0.7, 0.1, 0.1, 0.1] * 2))  # two families, onset 0 favoured
-    onset_b = np.log(np.array([0.1, 0.1, 0.1, 0.7] * 2))
-    prob, post = ev._grid_mixture([(0.0, 0.9, onset_a), (-2.0, 0.5, onset_b), (-50.0, 0.0, onset_a)], J)
-    w = 1.0 / (1.0 + np.exp(-2.0))
-    assert prob == pytest.approx(w * 0.9 + (1 - w) * 0.5, rel=1e-9)
-    np.testing.assert_allclose(post, w * np.array([0.7, 0.1, 0.1, 0.1]) + (1 - w) * np.array([0.1, 0.1, 0.1, 0.7]),
-                               rtol=1e-6)
-    assert post.sum() == pytest.approx(1.0)

@@ -230,36 +230,15 @@ def breach_evidence(tb, xb, wb, *, noise_sigma: float, level_sigma: float, shape
     single = signs is None
     signs = (1.0,) if single else tuple(float(v) for v in signs)
     best: list = [None] * len(signs)
-    every: list = [[] for _ in signs]  # (score, probability, candidate log Bayes factors) per grid point
     for amp, length in HYPER_GRID:
         K = baseline_covariance(wb, level_sigma, amp * np.asarray(shape_sigma, dtype=float), end_sigma, end_length,
                                 length)
         fits = _fit(K, max(float(noise_sigma), 1e-6), xb, Phi, prior, log_weight, opened, signs)
         for i, fit in enumerate(fits):
-            every[i].append((fit["score"], fit["prob"], fit["log_bc"]))
             if best[i] is None or fit["score"] > best[i]["score"]:
                 best[i] = dict(fit, K=K, amp=amp, length=length)
-    # the breach probability and the onset's posterior averaged over the grid, each point weighted by
-    # its marginal likelihood (the grid's prior uniform): where two shape errors fit about as well and
-    # date the onset differently, the interval holds both; the baseline is the best point's
-    best = [dict(b, mix=_grid_mixture(e, onsets.size)) for b, e in zip(best, every)]
     out = tuple(_posterior(sg * xb, b, tb, wb, onsets, Phi, prior, bounds=sg > 0) for sg, b in zip(signs, best))
     return out[0] if single else out
-
-
-def _grid_mixture(every, J: int) -> tuple[float, np.ndarray]:
-    """(probability of a breach, onset posterior over the J onsets) averaged over the hyperparameter
-    grid: ``every`` holds each grid point's (marginal log likelihood, probability, candidate log
-    Bayes factors)."""
-    scores = np.array([e[0] for e in every])
-    w = np.exp(scores - scores.max())
-    w /= w.sum()
-    prob = float(sum(wi * e[1] for wi, e in zip(w, every)))
-    onset = np.zeros(J)
-    for wi, (_, _, log_bc) in zip(w, every):
-        c = np.exp(log_bc - float(np.max(log_bc)))
-        onset += wi * (c / c.sum()).reshape(-1, J).sum(axis=0)
-    return prob, onset
 
 
 def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float, bounds: bool = True) -> Evidence:
@@ -272,12 +251,8 @@ def _posterior(xb, best: dict, tb, wb, onsets, Phi, prior: float, bounds: bool =
     Z = _solve_nonzero(L.T, best["W"], lower=False)
     wts = np.exp(log_bc - float(np.max(log_bc)))
     wts /= wts.sum()
-    # onset posterior (summed over the families, averaged over the grid): median and 5-95 % at block resolution
-    if "mix" in best:
-        prob, onset_post = best["mix"]
-    else:
-        onset_post = wts.reshape(-1, J).sum(axis=0)
-    cdf = np.cumsum(onset_post)
+    # onset posterior (summed over the families): median and 5-95 % at block resolution
+    cdf = np.cumsum(wts.reshape(-1, J).sum(axis=0))
     q = lambda f: float(onsets[min(int(np.searchsorted(cdf, f)), J - 1)])  # noqa: E731
     # the onset lies somewhere inside its block: the interval reaches one block out on each side
     step = float(np.median(np.diff(tb)))
