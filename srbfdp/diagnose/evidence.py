@@ -292,7 +292,7 @@ BOUND_QUANTILES = (0.05, 0.95)
 
 def _hole_quantiles(Phi, a, M, wts, hole_j, qs=BOUND_QUANTILES) -> np.ndarray:
     """The quantiles ``qs`` of the hole h(t_b) given a breach, at every block, (len(qs), n) [-]
-    (fractions of the throat).
+    (fractions of the throat; docs/model.md, Eq. 42a).
 
     Under H1 and candidate j (a family and an onset) the hole coefficients are N(a_j, M_j) (the
     baseline marginalised: M_j holds how much of a hole the baseline could take), so
