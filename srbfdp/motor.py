@@ -233,6 +233,13 @@ class Uncertainty:
     web_spread: float = 0.1
 
 
+#: Smallest one-sigma relative uncertainty of a design's burning area S_b(R) [-]: a cast grain's
+#: S_b(R) is rarely known to better than a few percent. The breach evidence's shape error
+#: (srbfdp.diagnose.evidence.SHAPE_FLOOR) and the calibration's level bias
+#: (srbfdp.inference.calibrate.design_level_sigma) both start from it.
+BURN_AREA_FLOOR = 0.05
+
+
 #: Shape uncertainty given to openMotor designs: openMotor's predictions of real firings miss
 #: peak pressure by 10-25 %, i.e. the product S_b a c* by (1-n) of that, about 6-16 %, and more
 #: late in the burn; 0.2 per web thickness covers that at two sigma over the whole web.

@@ -57,6 +57,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..motor import BURN_AREA_FLOOR
+
 #: Prior probability that a firing has a breach [-]; the decision is P >= DECISION.
 PRIOR_BREACH = 0.1
 #: Posterior probability of a breach at which a CUSUM alarm is confirmed [-] (Bayes factor >= 9 at the prior).
@@ -81,7 +83,7 @@ NCOL = 1 + max(len(k) for _, k in HOLE_FAMILIES)
 #: a breach on a firing whose hole lies below its detection limit overconfident).
 HOLE_SCALES = tuple(float(v) for v in np.geomspace(0.01, 0.4, 6))
 #: Smallest one-sigma shape uncertainty of the design's S_b(R) relative to itself [-].
-SHAPE_FLOOR = 0.05
+SHAPE_FLOOR = BURN_AREA_FLOOR
 #: Correlation length of the design curve's shape error, as a fraction of the web [-].
 LENGTH_SCALE = 0.2
 #: Where a hole is held open (area >= 0), fractions of the time from its onset to the end of the

@@ -67,7 +67,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConvergenceError, InputError
-from ..motor import Ablation, Motor
+from ..motor import BURN_AREA_FLOOR, Ablation, Motor
 from .models import LinearDriftModel
 from .bayes import chol_solve, sufficient_stats, increments
 from ..model.trace import trace_state
@@ -486,21 +486,15 @@ def _quasi_steady_level(t, p, motor, bw, terms, rate_scale, with_ablation=False,
                     float(slope * (ts[-1] - ts[0]) / mean), float(np.sqrt(sig_d2)) / mean)
 
 
-#: Smallest one-sigma of the design's burning-area level the calibration assumes [-]: the same
-#: judgement as the breach evidence's shape floor (a cast grain's S_b(R) is rarely known to better
-#: than a few percent; srbfdp.diagnose.evidence.SHAPE_FLOOR).
-BURN_AREA_LEVEL_FLOOR = 0.05
-
-
 def design_level_sigma(motor: Motor) -> float:
     """Relative one-sigma of rho_p S_b / s_t of the design [-], a bias shared by every firing of it.
 
     The quasi-steady level p^(1-n) = a rho_p c* S_b / s_t measures a c* only up to the design's
     rho_p S_b / s_t: its burning area (``uncertainty.burn_area``, at least
-    :data:`BURN_AREA_LEVEL_FLOOR`), density and throat area (twice the radius' relative one-sigma)
+    :data:`srbfdp.motor.BURN_AREA_FLOOR`), density and throat area (twice the radius' relative one-sigma)
     in quadrature."""
     u = motor.uncertainty
-    return float(np.sqrt(max(u.burn_area, BURN_AREA_LEVEL_FLOOR) ** 2 + u.density**2 + (2.0 * u.throat_radius) ** 2))
+    return float(np.sqrt(max(u.burn_area, BURN_AREA_FLOOR) ** 2 + u.density**2 + (2.0 * u.throat_radius) ** 2))
 
 
 def _add_level(Lam, eta, lv: LevelFit, rate_scale):
