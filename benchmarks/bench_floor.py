@@ -24,7 +24,7 @@ read (design, firing, cleaning, channel health), analysis, and the report's tabl
 the figures, page and files.
 Also ``srbfdp --help`` start-up against ``python -c pass`` and a failed-input exit. The
 machine's load (``os.getloadavg``) is printed before and after: timings are only comparable
-within one run.
+within one run. srbfdp's sources are byte-compiled first, as ``pip install`` leaves them.
 """
 
 from __future__ import annotations
@@ -144,6 +144,12 @@ def main(argv=None):
     args = ap.parse_args(argv)
     exe = srbfdp_exe()
     print(f"load average {os.getloadavg()}; {os.cpu_count()} CPUs", flush=True)
+    # pip byte-compiles what it installs (pandas and pyarrow of the yardstick are); an editable
+    # install under PYTHONDONTWRITEBYTECODE would compile srbfdp's sources in every process (0.3 s)
+    import compileall
+
+    compileall.compile_dir(str(ROOT / "srbfdp"), quiet=1)
+    print("srbfdp byte-compiled, as pip installs it", flush=True)
     with tempfile.TemporaryDirectory(prefix="srbfdp-bench-") as d:
         d = Path(d)
         firings = [("1.2M rows x 3 channels", d / "fast3.parquet", 12.0, 3),

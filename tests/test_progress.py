@@ -105,7 +105,7 @@ def _series(rng, n):
     return np.round(x, int(rng.integers(0, 4)))  # ties, as quantised ADC readings have
 
 
-def test_savgol_filter_is_scipy_signal_bit_for_bit():
+def test_savgol_filter_is_scipy_signal_to_rounding():
     signal = pytest.importorskip("scipy.signal")
     from srbfdp.numerics.sampling import savgol_filter
 
@@ -122,7 +122,28 @@ def test_savgol_filter_is_scipy_signal_bit_for_bit():
         delta = float(rng.uniform(1e-5, 1.0))
         x = _series(rng, n)
         want = signal.savgol_filter(x, window, order, deriv=deriv, delta=delta, mode="interp")
-        assert np.array_equal(savgol_filter(x, window, order, deriv=deriv, delta=delta), want)
+        got = savgol_filter(x, window, order, deriv=deriv, delta=delta)
+        half = window // 2  # the ends are the same polynomial fits, bit for bit
+        assert np.array_equal(got[:half], want[:half]) and np.array_equal(got[n - half:], want[n - half:])
+        # the interior sums the same products in another order (np.convolve, not ndimage)
+        scale = np.max(np.abs(x)) * np.sum(np.abs(signal.savgol_coeffs(window, order, deriv, delta)))
+        assert np.max(np.abs(got - want)) <= 1e-13 * scale
+
+
+def test_gaussian_blur_is_scipy_ndimage_nearest():
+    from scipy import ndimage
+
+    from srbfdp.numerics.sampling import gaussian_blur
+
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        n = int(rng.integers(1, 2000))
+        sigma = float(rng.uniform(0.05, 3.0) * 10 ** rng.uniform(0, 2.5))  # kernels wider than x too
+        x = _series(rng, n) if n >= 8 else rng.standard_normal(n)
+        want = ndimage.gaussian_filter1d(x, sigma, mode="nearest")
+        got = gaussian_blur(x, sigma)
+        assert got.shape == want.shape
+        assert np.max(np.abs(got - want)) <= 1e-12 * max(np.max(np.abs(x)), 1.0)
 
 
 def test_robust_peak_is_the_max_of_the_5_sample_running_median():

@@ -599,7 +599,7 @@ def test_hole_plot_clips_band_and_held_value_and_draws_the_threshold():
     lines = {ln.get_label(): np.asarray(ln.get_ydata(), float) for ln in ax.get_lines()}
     held = lines["held after the window"]
     assert held.size and np.all(held == 0.0), f"the held -600 mm2 must be drawn at 0, got {np.unique(held)}"
-    assert np.nanmin(lines["hole area $s_h$"]) >= 0.0
+    assert np.nanmin(lines["hole area sₕ"]) >= 0.0
     # threshold delta * s_t0 = 0.02 * 1.1e-3 m2 = 22 mm2
     thr = [y for label, y in lines.items() if label.startswith("breach threshold")]
     assert len(thr) == 1 and np.allclose(thr[0], 22.0), f"expected one threshold line at 22 mm2, got {thr}"
@@ -671,8 +671,8 @@ def test_plots_in_the_units_of_the_file():
     assert np.max(measured.get_ydata()) == pytest.approx(want, rel=1e-9), "gauge psi: p minus the ambient, / psi"
     assert figs["thrust.png"].axes[0].get_ylabel() == "thrust [lbf]"
     hole = figs["hole_area.png"].axes[0]
-    assert hole.get_ylabel() == "hole area [in$^2$]", hole.get_ylabel()
-    sh = [ln for ln in hole.get_lines() if ln.get_label() == "hole area $s_h$"][0]
+    assert hole.get_ylabel() == "hole area [in²]", hole.get_ylabel()
+    sh = [ln for ln in hole.get_lines() if ln.get_label() == "hole area sₕ"][0]
     rec = r.reconstruction  # largest s_h inside the window: about 312 mm2 x 1.8 / 2 = 280.8 mm2 = 0.4352 in2 (last active sample)
     want = np.nanmax(np.where(rec.active, rec.hole_area, np.nan)) / 0.0254**2
     assert np.nanmax(sh.get_ydata()) == pytest.approx(want, rel=1e-9) and want == pytest.approx(0.4352, rel=2e-3)
@@ -681,7 +681,7 @@ def test_plots_in_the_units_of_the_file():
     figs = analysis_figures(r_si)
     assert figs["pressure.png"].axes[0].get_ylabel() == "pressure, absolute [MPa]"
     assert figs["thrust.png"].axes[0].get_ylabel() == "thrust [N]"
-    assert figs["hole_area.png"].axes[0].get_ylabel() == "hole area [mm$^2$]"
+    assert figs["hole_area.png"].axes[0].get_ylabel() == "hole area [mm²]"
 
 
 def test_onset_and_threshold_marked_on_a_breach():

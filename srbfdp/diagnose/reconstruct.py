@@ -33,7 +33,7 @@ import numpy as np
 
 from ..model.trace import PAST_WEB, trace_state
 from ..motor import Baseline, Motor
-from ..numerics.sampling import robust_sigma, savgol_smooth, uniform_step
+from ..numerics.sampling import gaussian_blur, robust_sigma, savgol_smooth, uniform_step
 from ..physics import burn
 from ..results import Reconstruction
 from ..physics.gas import Gamma_of, rgt0_of
@@ -167,8 +167,6 @@ def burnout_spread_sigma(web, motor: Motor, signed: bool = False):
     returns the signed excess ``f / (f * N(0, spread)) - 1`` the mass balance reads there instead
     (the template of :mod:`.evidence`).
     """
-    from scipy.ndimage import gaussian_filter1d
-
     unc = motor.uncertainty
     g = motor.grain
     w = g.web_thickness
@@ -179,7 +177,7 @@ def burnout_spread_sigma(web, motor: Motor, signed: bool = False):
     dx = 2.0 * w / n
     grid = np.arange(-0.5 * w, 1.5 * w, dx)
     f = np.where(grid < 0, g.burn_area(0.0), g.burn_area(np.clip(grid, 0.0, None)))
-    blurred = gaussian_filter1d(f, unc.web_spread * w / dx, mode="nearest")
+    blurred = gaussian_blur(f, unc.web_spread * w / dx)
     with np.errstate(divide="ignore", invalid="ignore"):
         if signed:  # the excess the design curve reads where the grain burns out unevenly: f/blurred - 1
             rel = np.where(blurred > 0, f / blurred - 1.0, 0.0)

@@ -9,7 +9,9 @@ returns the PNG bytes, while the main process builds the tables and the summary.
 the 1.2 M-row benchmark firing (2 cores, whole CLI runs alternated, median of 5): one worker
 3.9 s, two workers with two figures each 4.15 s (their start-up takes CPU from the analysis);
 a lower priority (``nice 10``) for the worker 3.8 s against 3.7 s without: one worker, same
-priority.
+priority. A second worker started only once the first is warm (two figures each) cut the wait
+for the figures from 1.1 s to 0.75 s but slowed the analysis it overlapped by 0.3 s: the same
+wall time (8 alternated runs each), so not kept.
 
 The worker draws with the same functions as the main process would
 (:func:`.plots.analysis_figures`), so the images are the same bytes either way. Whatever goes

@@ -59,9 +59,10 @@ def new_figure(nrows: int = 1, figsize=(9.0, 4.8), sharex: bool = False, margins
 
 
 def figure_png(fig: Figure) -> bytes:
-    """The figure as PNG bytes."""
+    """The figure as PNG bytes. zlib level 1, not 6: the four figures of ``analyze`` encode in
+    0.11 s instead of 0.16 s for 12 % more bytes (290 kB in all)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
+    fig.savefig(buf, format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
     return buf.getvalue()
 
 
@@ -93,7 +94,7 @@ def display_units(result: AnalysisResult) -> dict[str, tuple[str, float]]:
         thrust, thrust2 = ("N", 1.0), ("lbf", LBF)
     else:  # kN, kgf or unknown: kN reads well from model rockets to large motors
         thrust, thrust2 = ("kN", 1e3), ("lbf", LBF)
-    mm2, in2 = ("mm$^2$", 1e-6), ("in$^2$", IN2)
+    mm2, in2 = ("mm²", 1e-6), ("in²", IN2)  # Unicode, not mathtext: its parser cost 6 % of the figures
     area, area2 = (in2, mm2) if us else (mm2, in2)
     # a gauge file (psig, barg, --pressure-gauge) is read as gauge: draw it so, minus the ambient
     reader = (result.inputs or {}).get("reader")
@@ -146,7 +147,7 @@ def _inside(t: np.ndarray, span: tuple[float, float] | None) -> np.ndarray:
 
 
 def _finish(ax, title: str, ylabel: str):
-    ax.set_title(title)
+    ax.set_title(title, y=1.0)  # nothing is drawn above the axes: skip the search for room (10-15 % of a draw)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.35)
@@ -230,7 +231,7 @@ def hole_area_figure(result: AnalysisResult) -> Figure:
     if idx.size:
         ax.fill_between(t[idx], lo[idx] / per, hi[idx] / per, color="tab:purple", alpha=0.25, lw=0,
                         label="uncertainty band")
-    _line(ax, t, np.where(inside, sh, np.nan), 1.0 / per, color="tab:purple", lw=1.2, label="hole area $s_h$")
+    _line(ax, t, np.where(inside, sh, np.nan), 1.0 / per, color="tab:purple", lw=1.2, label="hole area sₕ")
     if span is not None:
         after = t >= span[1]
         if after.sum() > 1 and np.isfinite(sh[after]).any():
