@@ -16,7 +16,7 @@ import pytest
 from reader_helpers import assert_same_firing, full_read
 from scipy import ndimage
 
-import srbfdp.io.cleaning as cleaning
+import srbfdp.numerics.hampel as hampel
 import srbfdp.io.tables as tables_mod
 from srbfdp.io.firing import read_firing
 
@@ -142,33 +142,33 @@ def _spiky_series(rng, n):
     return x
 
 
-@pytest.mark.parametrize("block", [cleaning.MEDIAN_BLOCK, 64, 10])
+@pytest.mark.parametrize("block", [hampel.MEDIAN_BLOCK, 64, 10])
 def test_rolling_median_equals_ndimage(monkeypatch, block):
-    monkeypatch.setattr(cleaning, "MEDIAN_BLOCK", block)
+    monkeypatch.setattr(hampel, "MEDIAN_BLOCK", block)
     rng = np.random.default_rng(21)
     sizes = [1, 2, 3, 6, 7, 8, 13, 64, 65, 70, 129, 1000, 5003]
     for n in sizes + [int(rng.integers(1, 3000)) for _ in range(40)]:
         x = _spiky_series(rng, n)
         want = ndimage.median_filter(x, size=7, mode="nearest")
-        np.testing.assert_array_equal(cleaning.rolling_median(x), want, err_msg=f"n={n}")
+        np.testing.assert_array_equal(hampel.rolling_median(x), want, err_msg=f"n={n}")
     x = _spiky_series(rng, 500)  # infinities are ordered like numbers; NaN takes the scipy filter
     x[[0, 3, 250, 499]] = [np.inf, -np.inf, np.inf, -np.inf]
-    np.testing.assert_array_equal(cleaning.rolling_median(x), ndimage.median_filter(x, 7, mode="nearest"))
+    np.testing.assert_array_equal(hampel.rolling_median(x), ndimage.median_filter(x, 7, mode="nearest"))
     x[100] = np.nan
-    np.testing.assert_array_equal(cleaning.rolling_median(x), ndimage.median_filter(x, 7, mode="nearest"))
+    np.testing.assert_array_equal(hampel.rolling_median(x), ndimage.median_filter(x, 7, mode="nearest"))
 
 
 def test_rolling_median_long_record_equals_ndimage():
     rng = np.random.default_rng(5)
     x = _spiky_series(rng, 300_001)
-    np.testing.assert_array_equal(cleaning.rolling_median(x), ndimage.median_filter(x, 7, mode="nearest"))
+    np.testing.assert_array_equal(hampel.rolling_median(x), ndimage.median_filter(x, 7, mode="nearest"))
 
 
-@pytest.mark.parametrize("block", [cleaning.MEDIAN_BLOCK, 50, 9])
+@pytest.mark.parametrize("block", [hampel.MEDIAN_BLOCK, 50, 9])
 def test_block_hampel_equals_the_whole_record_filter(monkeypatch, block):
     """The block-by-block Hampel filter (halos for the median and the local MAD) finds the spikes
     and gives the median of the scipy filter over the whole record, at the record's ends too."""
-    monkeypatch.setattr(cleaning, "MEDIAN_BLOCK", block)
+    monkeypatch.setattr(hampel, "MEDIAN_BLOCK", block)
     rng = np.random.default_rng(8)
     seen = 0
     for k in range(120):
@@ -177,12 +177,12 @@ def test_block_hampel_equals_the_whole_record_filter(monkeypatch, block):
         x[0] += 300 * (k % 2)  # a spike at an end
         if k % 20 == 0:  # mostly outliers: the full local MAD of a block
             x = rng.standard_normal(n) * (rng.uniform(size=n) < 0.3) * 100
-        spikes, med = cleaning.hampel_spikes(x)
-        want, want_med = cleaning._hampel_full(x)
+        spikes, med = hampel.hampel_spikes(x)
+        want, want_med = hampel._hampel_full(x)
         np.testing.assert_array_equal(med, want_med)
         np.testing.assert_array_equal(med, ndimage.median_filter(x, 7, mode="nearest"))
         np.testing.assert_array_equal(spikes, want, err_msg=f"case {k}, n={n}")
-        assert cleaning.hampel_spikes(x, median=False)[1] is None
-        np.testing.assert_array_equal(cleaning.hampel_spikes(x, median=False)[0], want)
+        assert hampel.hampel_spikes(x, median=False)[1] is None
+        np.testing.assert_array_equal(hampel.hampel_spikes(x, median=False)[0], want)
         seen += int(spikes.sum())
     assert seen > 50

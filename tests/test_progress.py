@@ -164,7 +164,7 @@ def test_robust_peak_is_the_max_of_the_5_sample_running_median():
 def test_hampel_with_the_local_mad_only_where_needed_finds_the_same_spikes():
     from scipy import ndimage
 
-    from srbfdp.io import cleaning as c
+    from srbfdp.numerics import hampel as c
 
     def reference(x):  # both rolling medians in full, as before
         med = ndimage.median_filter(x, size=c.HAMPEL_WINDOW, mode="nearest")
@@ -184,7 +184,7 @@ def test_hampel_with_the_local_mad_only_where_needed_finds_the_same_spikes():
         spikes, med = c.hampel_spikes(x)
         assert np.array_equal(med, ndimage.median_filter(x, size=c.HAMPEL_WINDOW, mode="nearest"))
         assert not (spikes & ~raw).any()  # a spike is a reference outlier (long runs are then dropped)
-        starts, lengths = c._runs(raw)
+        starts, lengths = c.true_runs(raw)
         lone = np.zeros(x.size, bool)
         lone[starts[lengths <= c.HAMPEL_MAX_RUN]] = True
         assert np.array_equal(spikes, lone)

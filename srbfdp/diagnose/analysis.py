@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import FiringFileError, OptionError
 from ..model.trace import trace_state
 from ..motor import FaultSite, Motor
+from ..numerics.hampel import hampel_spikes
 from ..numerics.sampling import decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
@@ -80,6 +81,39 @@ def decimate_firing(firing: Firing, motor: Motor) -> tuple[Firing, str | None]:
     return out, f"analysed at {rate / q:.0f} Hz: block means of {q} samples of the {rate:.0f} Hz record"
 
 
+def bridge_spikes(firing: Firing) -> tuple[Firing, list[str]]:
+    """The firing the analysis reads: the isolated spikes the reader found and left as measured
+    (without ``--despike``) bridged linearly from their neighbours, and a note per channel.
+
+    A DAQ glitch is one sample off by tens of percent; the reconstruction differentiates the
+    pressure (dp/dt) and the breach evidence weighs block means, so one such sample reads as a
+    step of the flow: in the validation campaign every nominal firing reported as a breach had
+    spikes (3 of 31 with spikes, 0 of 78 without). Only the channels whose health record counts
+    spikes are filtered again (the Hampel filter of :mod:`srbfdp.numerics.hampel`, the reader's
+    own); spikes already replaced are no longer outliers and leave the firing as it is. The
+    firing itself is returned when nothing is bridged."""
+    quality = firing.quality
+    channels = getattr(quality, "channels", ()) or ()
+    roles = [c.role for c in channels if getattr(c, "spikes", 0) > 0]
+    changed, notes = {}, []
+    for role in roles:
+        x = getattr(firing, role, None)
+        if x is None or x.size < 3:
+            continue
+        spikes = hampel_spikes(x, median=False)[0]
+        n = int(np.count_nonzero(spikes))
+        if n == 0:
+            continue
+        good = ~spikes
+        y = x.copy()
+        y[spikes] = np.interp(firing.time[spikes], firing.time[good], x[good])
+        changed[role] = y
+        notes.append(f"{role}: the analysis reads the {n} isolated spike(s) left in the trace as bridged from their "
+                     "neighbours (a one-sample glitch is not a change of the flow); the measured values stay in the "
+                     "record")
+    return (replace(firing, **changed) if changed else firing), notes
+
+
 def check_ignition(firing: Firing, motor: Motor) -> None:
     """A firing must show a burn: the pressure must rise clearly above ambient."""
     p = firing.pressure
@@ -117,7 +151,9 @@ def analyze_firing(
     check_method(options.method)
     check_ignition(firing, motor)
     plausibility_notes = check_plausibility(firing, motor)  # units, clock and gaps against the design
-    firing, note = decimate_firing(firing, motor)
+    bridged, spike_notes = bridge_spikes(firing)
+    measured, note = decimate_firing(firing, motor)  # the result keeps the traces as measured
+    firing = measured if bridged is firing else decimate_firing(bridged, motor)[0]
     t, p, F = firing.time, firing.pressure, firing.thrust
     window = rc.find_burn_window(t, p, motor.ambient_pressure)
     if options.calibrate_until is not None and not (window.ignition < options.calibrate_until <= t[-1]):
@@ -125,7 +161,7 @@ def analyze_firing(
             f"{options.calibrate_until:g} s is outside the burn ({window.ignition:.3g}-{window.burnout:.3g} s)",
             field="calibration end",
         )
-    notes: list[str] = list(firing.notes) + plausibility_notes + ([note] if note else [])
+    notes: list[str] = list(firing.notes) + plausibility_notes + spike_notes + ([note] if note else [])
     calib = _calibration(firing, motor, window, options, nominal)
     notes.extend(calib.notes)
     baseline = _baseline(motor, nominal, options, notes)
@@ -262,7 +298,13 @@ def analyze_firing(
             rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
     if detected:
         after = rec.active & (t >= ev[1].onset_s)
-        if not (after.any() and np.max(rec.hole_area[after]) > options.delta * s_t0):
+        # the hole given a breach (the evidence's, with the baseline marginalised) as well as the
+        # reading: a late breach's reading takes a baseline extrapolated past the onset, which
+        # can absorb most of the hole
+        given = ev[1].hole_given_breach[ev[1].block_time >= ev[1].onset_s] * s_t0
+        largest = max(np.max(rec.hole_area[after]) if after.any() else -np.inf,
+                      float(np.max(given)) if given.size else -np.inf)
+        if not (after.any() and largest > options.delta * s_t0):
             # a change point, but the hole it reads stays below the smallest breach of interest
             detected = False
             notes.append(f"a change of the flow at {ev[1].onset_s:.3g} s reads as a hole below {options.delta:.0%} of the "
@@ -334,7 +376,7 @@ def analyze_firing(
     if not (window.settled > window.ignition or window.ignition > t[0]):
         notes.append("the record starts during the burn: the web burned before it is not known")
     return AnalysisResult(
-        firing=firing, motor_name=motor.name, motor_source=motor.source, method=options.method,
+        firing=measured, motor_name=motor.name, motor_source=motor.source, method=options.method,
         # outside the burn window the table states s_et = s_t + s_h with the reported (held) hole
         reconstruction=replace(rec, hole_area=hole, effective_throat_area=np.where(
             rec.active, rec.effective_throat_area, rec.nozzle_throat_area + hole)),
