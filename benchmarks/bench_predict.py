@@ -57,6 +57,13 @@ def median_of(fn, repeat=3):
     return float(np.median(walls)), float(np.median(cpus)), out
 
 
+def timed_once(fn):
+    """(wall time, CPU time, result) of one call. [s]"""
+    c0, t0 = time.process_time(), time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, time.process_time() - c0, out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=1)
@@ -87,17 +94,28 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "replay.csv"
         write_csv(firing, path)
-        w_r, c_r, run = median_of(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False), args.repeat)
+        # one process, and as the CLI runs it (the cut-offs' analyses but the first in a side
+        # process; CPU is this process's only), alternated round by round: this machine's speed
+        # drifts by up to 2x within minutes, and a ratio is only honest from back-to-back runs
+        rounds = []
+        for _ in range(max(args.repeat, 3)):
+            one = timed_once(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False))
+            two = timed_once(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False, side_process=True))
+            rounds.append((one, two))
+        w_r = float(np.median([a[0] for a, _ in rounds]))
+        c_r = float(np.median([a[1] for a, _ in rounds]))
+        w_s = float(np.median([b[0] for _, b in rounds]))
+        c_s = float(np.median([b[1] for _, b in rounds]))
+        ratios = [a[0] / b[0] for a, b in rounds]
+        run, run_s = rounds[-1][0][2], rounds[-1][1][2]
         n = len(run.series.predictions)
         print(f"predict --replay 0.6 s --to 8 s ({n} cut-offs, 1000 samples each, with the whole-trace analysis), "
               f"in one process: wall {w_r:.3f} s, CPU {c_r:.3f} s ({w_r / n:.3f} s per cut-off)")
-        # as the CLI runs it: every other cut-off's analysis in a side process (CPU here is this process's only)
-        w_s, c_s, run_s = median_of(lambda: run_predict(path, DESIGN, replay=0.6, to=8.0, write=False,
-                                                        side_process=True), args.repeat)
         same = all(a.forecast.at_to() == b.forecast.at_to()
                    for a, b in zip(run.series.predictions, run_s.series.predictions))
         print(f"  with the side process (the CLI): wall {w_s:.3f} s, this process's CPU {c_s:.3f} s; "
-              f"{w_r / w_s:.2f}x; the same predictions: {same}")
+              f"{float(np.median(ratios)):.2f}x (rounds: {', '.join(f'{r:.2f}' for r in ratios)}); "
+              f"the side process analysed {run_s.side_analyses} cut-offs; the same predictions: {same}")
     if not args.accuracy:
         return
 

@@ -51,8 +51,8 @@ def run_predict(firing_path, motor_path=None, at=None, horizon=None, to=None, mo
     every ``replay`` seconds), score where the data continue, write the report folder.
 
     ``side_process`` (the CLI's choice on two cores or more): with several cut-offs, a second
-    process (:mod:`srbfdp.numerics.side_process`), started before the firing is read, analyses every other
-    cut-off's data while this one fits and forecasts; the predictions are the same either way."""
+    process (:mod:`srbfdp.numerics.side_process`), started before the firing is read, analyses every
+    cut-off's data but the first's while this one fits and forecasts; the predictions are the same either way."""
     tt = _time.perf_counter()
     out_dir = Path(out) if out is not None else default_report_dir(firing_path, "predict")
     check_request(model=model, horizon=horizon, to=to)  # the prediction's own rules, before any reading

@@ -2,7 +2,7 @@
 
 Two users: ``analyze`` draws its figures there (:mod:`srbfdp.report.plot_worker`: matplotlib is
 imported and the figures drawn while the main process reads, analyses and writes), and
-``predict --replay`` analyses every other cut-off's data there while the main process fits and
+``predict --replay`` analyses the cut-offs' data there (all but the first) while the main process fits and
 forecasts (about 0.3 s a cut-off on a 12 s firing). It is a plain child (``python -m
 srbfdp.numerics.side_process``) that reads ``(function, args, kwargs)`` pickles on its stdin and
 writes ``("ok", result)`` or ``("error", text)`` on its stdout, in order: not

@@ -502,6 +502,10 @@ class PredictionSeries:
         return self.predictions[-1]
 
 
+#: Cut-off analyses sent to the side process ahead of the one the fits need next.
+IN_FLIGHT = 2
+
+
 def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = None, horizon: float | None = None,
                    model: str = "auto", samples: int = 1000, seed: int | None = 0, compare: bool = True,
                    full: AnalysisResult | None = None, progress=None,
@@ -517,21 +521,32 @@ def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = Non
 
     ``analyse_elsewhere(cut, motor, options)``, optional, starts ``analyze_firing`` of a cut-off's
     data somewhere else (a second process) and returns a callable waiting for the result (None
-    if it failed: then it is analysed here); every other cut-off is sent there up front, in
-    order, as those analyses do not depend on the fits."""
+    if it failed: then it is analysed here). Those analyses do not depend on the fits: every
+    cut-off but the first (analysed here meanwhile) is sent there in order, :data:`IN_FLIGHT` at
+    a time (each request holds a copy of the data up to its cut-off). An analysis takes about half
+    the time of a cut-off's fits and forecast, so the fits here never wait. Measured on a 12 s
+    firing at 1 kHz with 8 cut-offs (``benchmarks/bench_predict.py``, one process and two
+    alternated): 1.43x faster than one process (rounds 1.35-1.60), where sending every other
+    cut-off there was 1.22x (1.16-1.29)."""
     preds = []
     cuts = list(cuts)
     ahead: dict[int, Any] = {}
-    if analyse_elsewhere is not None and len(cuts) > 1:
-        for i in range(1, len(cuts), 2):
-            at_i = float(firing.time[-1]) if cuts[i] is None else float(cuts[i])
-            cut = _cut(firing, at_i)
-            if cut.time.size >= 50:
-                ahead[i] = analyse_elsewhere(cut, motor, AnalyzeOptions(web_calibration=False))
+
+    def send(i: int) -> None:
+        if analyse_elsewhere is None or i >= len(cuts) or i in ahead:
+            return
+        cut = _cut(firing, float(firing.time[-1]) if cuts[i] is None else float(cuts[i]))
+        if cut.time.size >= 50:
+            ahead[i] = analyse_elsewhere(cut, motor, AnalyzeOptions(web_calibration=False))
+
+    for i in range(1, 1 + IN_FLIGHT):
+        send(i)
     analysed: dict[int, AnalysisResult] = {}  # by the number of samples a cut-off keeps: the same data, one analysis
     for i, c in enumerate(cuts):
         kept = int(np.searchsorted(firing.time, (float(firing.time[-1]) if c is None else float(c)) + 1e-12, side="right"))
-        given = ahead[i]() if i in ahead else None  # waited for in the order sent
+        given = ahead.pop(i)() if i in ahead else None  # waited for in the order sent
+        if i >= 1:  # cut-offs i+1 .. i+IN_FLIGHT in flight while this one is fitted
+            send(i + IN_FLIGHT)
         p = predict_firing(firing, motor, c, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
                            compare=compare, warm=preds[-1].maxima if preds else None,
                            cut_analysis=analysed.get(kept, given))
