@@ -16,9 +16,9 @@ import pytest
 from reader_helpers import assert_same_firing, full_read
 from scipy import ndimage
 
-import srbfdp.numerics.hampel as hampel
 import srbfdp.io.tables as tables_mod
 from srbfdp.io.firing import read_firing
+from srbfdp.numerics import hampel
 
 
 def _trace(n, seed=3):
