@@ -298,17 +298,22 @@ def analyze_firing(
             rec = replace(rec0, hole_area=reading.hole_area, hole_area_lo=reading.lo, hole_area_hi=reading.hi)
     if detected:
         after = rec.active & (t >= ev[1].onset_s)
-        # the hole given a breach (the evidence's, with the baseline marginalised) as well as the
-        # reading: a late breach's reading takes a baseline extrapolated past the onset, which
-        # can absorb most of the hole
-        given = ev[1].hole_given_breach[ev[1].block_time >= ev[1].onset_s] * s_t0
+        # a breach is refused as too small only when the data exclude one of interest: the reading
+        # and the hole given a breach (its mean and 95 % quantile, the baseline marginalised) all
+        # stay below delta. A late breach's reading extrapolates the baseline past the onset,
+        # which can absorb most of the hole
+        later = ev[1].block_time >= ev[1].onset_s
+        given = ev[1].hole_given_breach[later] * s_t0
+        if ev[1].hole_bound is not None:
+            given = np.maximum(given, ev[1].hole_bound[later] * s_t0)
         largest = max(np.max(rec.hole_area[after]) if after.any() else -np.inf,
                       float(np.max(given)) if given.size else -np.inf)
         if not (after.any() and largest > options.delta * s_t0):
             # a change point, but the hole it reads stays below the smallest breach of interest
             detected = False
             notes.append(f"a change of the flow at {ev[1].onset_s:.3g} s reads as a hole below {options.delta:.0%} of the "
-                         "throat (the smallest breach of interest): not reported as a breach")
+                         "throat (the smallest breach of interest), even at the 95 % bound of the hole given a breach: "
+                         "not reported as a breach")
             fm = faultmode.FaultModeResult("nominal", "no breach of interest: the change point reads as a hole below "
                                            f"{options.delta:.0%} of the throat", chi2=fm.chi2)
             reading = evidence.read_hole(t, rec0, motor, tb, xb, wb, kw, None)
