@@ -92,11 +92,9 @@ def bridge_spikes(firing: Firing) -> tuple[Firing, list[str]]:
     spikes are filtered again (the Hampel filter of :mod:`srbfdp.numerics.hampel`, the reader's
     own); spikes already replaced are no longer outliers and leave the firing as it is. The
     firing itself is returned when nothing is bridged."""
-    quality = firing.quality
-    channels = getattr(quality, "channels", ()) or ()
-    roles = [c.role for c in channels if getattr(c, "spikes", 0) > 0]
+    channels = firing.quality.channels if firing.quality is not None else ()
     changed, notes = {}, []
-    for role in roles:
+    for role in (c.role for c in channels if c.spikes > 0):
         x = getattr(firing, role, None)
         if x is None or x.size < 3:
             continue
@@ -303,11 +301,10 @@ def analyze_firing(
         # stay below delta. A late breach's reading extrapolates the baseline past the onset,
         # which can absorb most of the hole
         later = ev[1].block_time >= ev[1].onset_s
-        given = ev[1].hole_given_breach[later] * s_t0
+        given = ev[1].hole_given_breach[later]
         if ev[1].hole_bound is not None:
-            given = np.maximum(given, ev[1].hole_bound[later] * s_t0)
-        largest = max(np.max(rec.hole_area[after]) if after.any() else -np.inf,
-                      float(np.max(given)) if given.size else -np.inf)
+            given = np.maximum(given, ev[1].hole_bound[later])
+        largest = max(np.max(rec.hole_area[after], initial=-np.inf), np.max(given, initial=-np.inf) * s_t0)
         if not (after.any() and largest > options.delta * s_t0):
             # a change point, but the hole it reads stays below the smallest breach of interest
             detected = False

@@ -532,21 +532,16 @@ def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = Non
     cuts = list(cuts)
     ahead: dict[int, Any] = {}
 
-    def send(i: int) -> None:
-        if analyse_elsewhere is None or i >= len(cuts) or i in ahead:
-            return
-        cut = _cut(firing, float(firing.time[-1]) if cuts[i] is None else float(cuts[i]))
-        if cut.time.size >= 50:
-            ahead[i] = analyse_elsewhere(cut, motor, AnalyzeOptions(web_calibration=False))
-
-    for i in range(1, 1 + IN_FLIGHT):
-        send(i)
+    unsent = 1 if analyse_elsewhere is not None else len(cuts)  # the next cut-off to send there
     analysed: dict[int, AnalysisResult] = {}  # by the number of samples a cut-off keeps: the same data, one analysis
     for i, c in enumerate(cuts):
         kept = int(np.searchsorted(firing.time, (float(firing.time[-1]) if c is None else float(c)) + 1e-12, side="right"))
         given = ahead.pop(i)() if i in ahead else None  # waited for in the order sent
-        if i >= 1:  # cut-offs i+1 .. i+IN_FLIGHT in flight while this one is fitted
-            send(i + IN_FLIGHT)
+        while unsent <= min(i + IN_FLIGHT, len(cuts) - 1):  # cut-offs i+1 .. i+IN_FLIGHT in flight meanwhile
+            cut = _cut(firing, float(firing.time[-1]) if cuts[unsent] is None else float(cuts[unsent]))
+            if cut.time.size >= 50:
+                ahead[unsent] = analyse_elsewhere(cut, motor, AnalyzeOptions(web_calibration=False))
+            unsent += 1
         p = predict_firing(firing, motor, c, to=to, horizon=horizon, model=model, samples=samples, seed=seed,
                            compare=compare, warm=preds[-1].maxima if preds else None,
                            cut_analysis=analysed.get(kept, given))
