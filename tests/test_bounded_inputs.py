@@ -612,4 +612,19 @@ def test_the_slowest_yaml_under_the_limits_still_ends_within_a_second(tmp_path, 
     with pytest.raises(InputError):
         load_design(path)
     elapsed = time.process_time() - t0
-    assert elapsed < 1.0, f"{shape}: validate took {elapsed:.2f} s"
+    allowed = max(1.0, 8.0 * libyaml_parse_cpu(text))
+    assert elapsed < allowed, f"{shape}: validate took {elapsed:.2f} s (allowed {allowed:.2f} s)"
+
+
+def libyaml_parse_cpu(text: str) -> float:
+    """The yardstick of the corner tests: CPU seconds libyaml's own C loader takes on the same text
+    (best of two). The largest document the limits allow takes 0.4 s of CPU to validate here against
+    0.2 s for libyaml, and 1.07 s once on a CI machine about 2.5x slower, so an absolute second alone
+    measures the machine; a bomb that escaped the limits would take minutes, far past either bound."""
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    best = np.inf
+    for _ in range(2):
+        t0 = time.process_time()
+        yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader
+        best = min(best, time.process_time() - t0)
+    return best
