@@ -625,6 +625,6 @@ def libyaml_parse_cpu(text: str) -> float:
     best = np.inf
     for _ in range(2):
         t0 = time.process_time()
-        yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader
+        yaml.load(text, Loader=loader)  # a SafeLoader: CSafeLoader, or SafeLoader without libyaml
         best = min(best, time.process_time() - t0)
     return best
