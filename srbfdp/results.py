@@ -136,4 +136,6 @@ class AnalysisResult:
     total_impulse_Ns: float | None
     calibration: Calibration = field(default_factory=Calibration)
     notes: tuple[str, ...] = ()
+    # abrupt steps of the nozzle throat the load cell showed (srbfdp.diagnose.throat_steps.ThroatStep)
+    throat_steps: tuple = ()
     inputs: dict[str, Any] = field(default_factory=dict)  # complete at construction; never updated after

@@ -8,6 +8,7 @@ marked xfail (not strict) with the issue's words, so a fix shows as XPASS.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,9 @@ CASES = {
     "late_breach": nominal_params(**BASE, family="breach", hole=_hole(0.85, 0.08)),
     "breach_and_nozzle": nominal_params(**BASE, family="breach+nozzle", hole=_hole(0.3, 0.2, "heat"),
                                         throat={"family": "step", "step_fraction": 0.04, "t_step_fraction": 0.5}),
+    # the throat's radius steps by 3 % (its area by 6.1 %) in 20 ms at 40 % of the burn, no hole
+    "nozzle_step": nominal_params(**BASE, family="nozzle",
+                                  throat={"family": "step", "step_fraction": 0.03, "t_step_fraction": 0.4}),
 }
 
 
@@ -159,3 +163,37 @@ def test_breach_with_nozzle_anomaly_is_detected(slice_runs):
     _, r = slice_runs["breach_and_nozzle"]
     assert r.breach.detected
     assert r.fault_mode == "case_breach+nozzle_anomaly", r.fault_mode_reason
+
+
+def test_a_throat_step_seen_by_the_load_cell_is_a_nozzle_anomaly_not_a_breach(slice_runs):
+    """The generator's throat steps by 6.1 % of its area; pressure alone reads that as a hole opening
+    at once. The load cell's throat steps with it under both jet directions of the design's sites."""
+    firing, r = slice_runs["nozzle_step"]
+    assert not r.breach.detected, r.fault_mode_reason
+    assert r.fault_mode == "nozzle_anomaly", r.fault_mode_reason
+    note = next(n for n in r.notes if "throat stepping" in n)
+    size, t_step = (float(v) for v in re.search(r"\(([+-][0-9.]+)% \+- [0-9.]+% at ([0-9.]+) s", note).groups())
+    # the generator centres the step at t_step_fraction of the design's burn time, on the integrator's clock
+    true_time = 0.4 * firing.params["derived"]["t_burn_design_s"] + firing.params["drawn"]["pre_ignition_s"]
+    assert abs(size / 100 - (1.03**2 - 1)) < 0.01, f"expected a step of 6.1 % of the area, got {size} %"
+    assert abs(t_step - true_time) < 0.05, f"expected the step at {true_time:.3f} s, got {t_step} s"
+
+
+def test_without_the_step_test_the_same_throat_step_is_not_named(slice_runs, monkeypatch, tmp_path):
+    """The twin of the test above with the load-cell step test switched off, so it can fail: the
+    step is then not named (on the 300-firing campaign two such steps read as breaches)."""
+    from srbfdp.diagnose import throat_steps
+
+    firing, _ = slice_runs["nozzle_step"]
+    monkeypatch.setattr(throat_steps, "find_throat_steps", lambda *a, **k: ())
+    path = write_firing(firing, tmp_path, "nozzle_step", DESIGN)
+    r = analyze(path, write=False).result
+    assert r.fault_mode != "nozzle_anomaly" and not any("throat stepping" in n for n in r.notes), r.fault_mode
+
+
+def test_breach_beside_a_throat_step_is_dated_by_the_hole_not_the_step(slice_runs):
+    firing, r = slice_runs["breach_and_nozzle"]
+    lo, hi = r.breach.onset_interval_s
+    onset = firing.params["derived"]["onset_s"]
+    assert lo <= onset <= hi, f"expected the true onset {onset:.3f} s inside [{lo:.3f}, {hi:.3f}] s"
+    assert any("throat stepping" in n for n in r.notes), r.notes

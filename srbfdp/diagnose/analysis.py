@@ -17,7 +17,7 @@ from ..numerics.sampling import decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
 from . import calibration as cal
-from . import evidence, faultmode, onset
+from . import evidence, faultmode, onset, throat_steps
 from . import reconstruct as rc
 from .plausibility import check_plausibility
 from ..numerics.threads import one_blas_thread
@@ -168,18 +168,20 @@ def analyze_firing(
     block = max(rc.hole_smoothing_window(h, burn_time), 3 * h)
     s_t0 = motor.nozzle.throat_area
 
-    def reconstruct_and_detect(calib):
+    def reconstruct_and_detect(calib, throat=None, templates=None):
         web_ref = _calibration_web(t, p, motor, window, calib)
         level_sigma = cal.web_scale_sigma(t, window) if baseline is not None else calib.flow_scale_sigma
         rec = rc.reconstruct(
             t, p, motor, window, method=options.method, kappa=options.kappa, burn_rate_scale=calib.burn_rate_scale,
             flow_scale=calib.flow_scale, flow_scale_sigma=level_sigma, web_ref=web_ref, baseline=baseline,
+            throat=throat,
         )
         # what the model cannot resolve: the calibration's own spread and the design curve's shape error
         cal_sigma = np.abs(rec.effective_throat_area) * rec.model_sigma
         det = onset.detect_onset(t, rec.hole_area, rec.active, s_t0, block_s=block, calibration_sigma=cal_sigma,
                                  delta=options.delta, threshold=options.threshold)
-        ev, ev_neg = _evidence_both(t, rec, motor, block, level_sigma, learned=baseline is not None)
+        ev, ev_neg = _evidence_both(t, rec, motor, block, level_sigma, learned=baseline is not None,
+                                    templates=templates)
         return web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg
 
     web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(calib)
@@ -194,6 +196,19 @@ def analyze_firing(
         notes.append(f"the breach opened inside the default calibration window: calibrated again on the firing up to "
                      f"{until:.3g} s")
         web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(calib)
+    steps = () if F is None else _throat_steps(t, p, F, motor, rec, calib, baseline, block)
+    if steps:
+        # the load cell shows the throat stepping: read the hole against the ablation law with the
+        # steps, each taken as the mass balance sees it (times the local s_et/s_t before it)
+        law = rec.nozzle_throat_area
+        gains = [_flow_ratio_before(t, rec, s.time_s - s.width_s, 3 * block) for s in steps]
+        web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(
+            calib, throat=throat_steps.stepped_throat(t, law, steps, gains),
+            templates=throat_steps.step_columns(t, steps))
+        rec = replace(rec, nozzle_throat_area=throat_steps.stepped_throat(t, law, steps))
+        notes.append("the load cell shows the nozzle throat stepping (" + ", ".join(
+            f"{s.fraction:+.1%} +- {s.sigma:.1%} at {s.time_s:.3g} s" for s in steps) + "): the hole is read against "
+            "the ablation law's throat with these steps, their sizes' uncertainty in the baseline")
     if baseline is not None:
         past = rec.active & ((rec.web > baseline.web[-1]) | (rec.web < baseline.web[0]))
         if past.any():
@@ -321,6 +336,15 @@ def analyze_firing(
         fm = replace(fm, mode="case_breach+nozzle_anomaly",
                      reason=f"{fm.reason}; and a case breach beside it: the hole read against the throat the load "
                             f"cell shows holds the evidence of a breach (probability {ev[1].probability:.3g})")
+    if steps and fm.mode in ("nominal", "case_breach", "burn_area_anomaly"):
+        # the load cell names the nozzle; a deficit left after the steps is read as their sizes' error
+        said = ", ".join(f"{s.fraction:+.1%} of its area at {s.time_s:.3g} s" for s in steps)
+        fm = (replace(fm, mode="case_breach+nozzle_anomaly",
+                      reason=f"{fm.reason}; and the load cell shows the nozzle throat stepping ({said}), which the "
+                             "hole is read against") if detected else
+              faultmode.FaultModeResult("nozzle_anomaly", f"the load cell shows the nozzle throat stepping ({said}) "
+                                        "under every jet hypothesis of the design's sites: the nozzle throat changed "
+                                        "at once, not a hole", chi2=fm.chi2))
     if ev is not None and ev[1].hole_bound is not None:
         # the band holds the hole whichever reading is right: no breach found, it reaches the largest
         # hole the data cannot exclude (the 95 % quantile of the hole given a breach), so a hole the
@@ -384,18 +408,37 @@ def analyze_firing(
             rec.active, rec.effective_throat_area, rec.nozzle_throat_area + hole)),
         thrust=thrust, breach=breach, fault_mode=fm.mode, fault_mode_reason=fm.reason,
         ignition_s=window.ignition, burnout_s=window.burnout, total_impulse_Ns=impulse,
-        calibration=calib, notes=tuple(notes),
+        calibration=calib, notes=tuple(notes), throat_steps=tuple(steps),
         inputs={"method": options.method, "calibrate_until_s": options.calibrate_until,
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
 
 
-def _evidence_both(t, rec, motor: Motor, block: float, level_sigma: float, learned: bool = False):
+def _throat_steps(t, p, F, motor: Motor, rec, calib, baseline, block: float):
+    """Steps of the load cell's throat relative to the ablation law, seen under the jet direction of
+    every fault site (:mod:`.throat_steps`)."""
+    k_f = calib.thrust_scale or 1.0
+    if baseline is not None and baseline.thrust_correction is not None:
+        k_f = np.interp(rec.web, baseline.web, baseline.thrust_correction)
+    signs = {"radial": 0.0} | {s.jet_direction: s.axial_sign for s in motor.fault_sites}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratios = {d: cal.thrust_throat(t, p, F, motor, rec.effective_throat_area, axial_sign=sign) / k_f
+                  / rec.nozzle_throat_area - 1.0 for d, sign in signs.items()}
+    return throat_steps.find_throat_steps(t, ratios, rec.active, block)
+
+
+def _flow_ratio_before(t, rec, t_end: float, span: float) -> float:
+    """Median s_et/s_t over the ``span`` seconds of the burn before ``t_end`` [-] (1 with none)."""
+    sel = rec.active & (t < t_end) & (t >= t_end - span)
+    return float(np.median(rec.effective_throat_area[sel] / rec.nozzle_throat_area[sel])) if sel.any() else 1.0
+
+
+def _evidence_both(t, rec, motor: Motor, block: float, level_sigma: float, learned: bool = False, templates=None):
     """(_evidence for the excess, for the deficit) from one pass (:func:`.evidence.breach_evidence` with
     both signs: the baseline covariance does not depend on the sign, so the deficit's inputs are the
     excess's with the data negated); (None, None) with too few blocks."""
-    tb, xb, wb, kw = plus = evidence.block_inputs(t, rec, motor, block, level_sigma, 1.0, 0.0, learned)
+    tb, xb, wb, kw = plus = evidence.block_inputs(t, rec, motor, block, level_sigma, 1.0, 0.0, learned, templates)
     pair = evidence.breach_evidence(tb, xb, wb, signs=(1.0, -1.0), **kw)
     if pair is None:
         return None, None

@@ -472,13 +472,15 @@ Z90 = 1.6448536269514722
 
 
 def block_inputs(t, rec, motor, block_s: float, level_sigma: float, sign: float = 1.0, extra_shape: float = 0.0,
-                 learned: bool = False):
+                 learned: bool = False, templates=None):
     """Block means of sign * s_h/s_t0, web fractions and the baseline sigmas of the module docstring.
 
     ``rec`` is a :class:`srbfdp.results.Reconstruction`; ``level_sigma`` the calibrated level's
     relative one-sigma [-]; ``extra_shape`` a further relative shape error of the throat the hole is
     read against (the load cell's, when the hole is read against the thrust-derived throat) [-];
-    ``learned`` that the reconstruction was read against a learned baseline k(R). Returns ``(tb, xb, wb, kwargs)`` for :func:`breach_evidence`, kwargs
+    ``learned`` that the reconstruction was read against a learned baseline k(R); ``templates``
+    further baseline shapes of unknown amplitude, samples x columns [-] (a throat step's size
+    error, :func:`srbfdp.diagnose.throat_steps.step_columns`). Returns ``(tb, xb, wb, kwargs)`` for :func:`breach_evidence`, kwargs
     holding the noise [-] (robust scatter of the first differences of the block means over sqrt 2,
     so a slow trend does not inflate it), the level, the shape and web-end sigmas [-].
     """
@@ -506,6 +508,10 @@ def block_inputs(t, rec, motor, block_s: float, level_sigma: float, sign: float 
     # the web the trace integrates is uncertain by a burn-rate scale delta: the design curve is read
     # at R (1 + delta), an excess of -delta R d ln f / dR where f changes steeply (fin burnout)
     end = np.column_stack((end, WEB_SCALE_SIGMA * web_template(wb, motor) * eb))
+    if templates is not None and np.shape(templates)[1]:
+        # further baseline shapes of unknown amplitude, as samples x columns [-] (a throat step's size)
+        cols = [block_means(t, c, active, block_s)[1] * eb for c in np.asarray(templates, dtype=float).T]
+        end = np.column_stack((end, *cols))
     level = float(np.hypot(level_sigma, 2.0 * unc.throat_radius))
     return tb, xb, wb, dict(noise_sigma=noise, level_sigma=level, shape_sigma=shape, end_sigma=end,
                             end_length=max(unc.web_spread, 0.02))

@@ -215,6 +215,10 @@ def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> di
             "site_scores": dict(b.site_scores),
             "detector": dict(b.detector),
         },
+        # abrupt steps of the nozzle throat the load cell showed (docs/model.md, Throat steps)
+        "nozzle": {"throat_steps": [
+            {"time_s": st.time_s, "fraction_of_throat": st.fraction, "sigma": st.sigma, "width_s": st.width_s,
+             "z": st.z} for st in result.throat_steps]},
         "calibration": calibration_summary(result.calibration),
         "ballistics": _ballistics_block(result),
         "data_quality": (result.firing.quality.as_dict() if getattr(result.firing, "quality", None) is not None
