@@ -138,4 +138,6 @@ class AnalysisResult:
     notes: tuple[str, ...] = ()
     # abrupt steps of the nozzle throat the load cell showed (srbfdp.diagnose.throat_steps.ThroatStep)
     throat_steps: tuple = ()
+    # the load cell's throat growth against the ablation law's (srbfdp.diagnose.throat_growth.ThroatGrowth)
+    throat_growth: Any = None
     inputs: dict[str, Any] = field(default_factory=dict)  # complete at construction; never updated after

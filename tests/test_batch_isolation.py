@@ -156,7 +156,10 @@ def test_bad_timeout_is_a_usage_error(tmp_path, capsys):
 @pytest.mark.parametrize("sig, codes", [(signal.SIGTERM, (130, 143)), (signal.SIGINT, (130,))])
 def test_a_signal_stops_the_workers_and_ends_with_one_line(copy_firing, tmp_path, sig, codes):
     root = _campaign(copy_firing, "slow_a", "slow_b", n_ok=0)
+    # a foreground command has SIGINT at its default; a test run started in the background of a
+    # non-interactive shell has it ignored, which the child would inherit, and Ctrl-C would not reach it
     driver = (
+        "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
         "import functools, sys; import isolation_helpers as h; from srbfdp import cli; "
         "from srbfdp.commands.batch import run as batch_run; "
         "batch_run.run_batch = functools.partial(batch_run.run_batch, fn=h.misbehave); "

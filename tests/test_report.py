@@ -155,6 +155,8 @@ def test_verdict_text_breach_and_nominal():
     # 312e-6 m2 = 312 mm2; / 645.16 mm2 per in2 = 0.4836 in2
     assert v.startswith("Case breach detected at 3.21 s, max hole area 312 mm² (0.48 in²)"), f"got {v!r}"
     assert verdict_text(analysis_summary(make_result(breach=False))) == "No breach detected"
+    undetermined = dict(analysis_summary(make_result(breach=False)), fault_mode="undetermined")
+    assert verdict_text(undetermined).startswith("No breach detected in the pressure; the load cell departs")
 
 
 def test_key_numbers_us_units():
@@ -420,6 +422,10 @@ def test_verdict_box_kinds():
     _, html = _page(make_result(breach=False), fault_mode="nozzle_anomaly", fault_mode_reason="the throat grew")
     assert 'class="verdict warn"' in html and "NO CASE BREACH — nozzle anomaly" in html
     assert "nozzle_anomaly: the throat grew" in html
+    # the load cell departs as a forward jet would: not "no case breach"
+    _, html = _page(make_result(breach=False), fault_mode="undetermined", fault_mode_reason="a hole at port_closure")
+    assert 'class="verdict warn"' in html and "UNDETERMINED — NO BREACH IN THE PRESSURE, CHECK THE MOTOR" in html
+    assert "NO CASE BREACH" not in html
 
 
 def test_max_hole_fraction_of_throat_in_summary():

@@ -146,11 +146,13 @@ def test_nozzle_anomaly_is_not_a_breach(slice_runs):
     assert not r.breach.detected
 
 
-@pytest.mark.xfail(reason="issue 13: a nozzle anomaly seen through thrust even under a loose design "
-                          "(a throat eroding 3x faster than the design came out nominal)", strict=False)
 def test_nozzle_anomaly_is_named(slice_runs):
+    """A throat eroding 3x faster than its design, seen by the load cell's throat growing beyond the
+    ablation law's (docs/model.md, *Throat growth*)."""
     _, r = slice_runs["nozzle_fast"]
-    assert r.fault_mode == "nozzle_anomaly"
+    assert r.fault_mode == "nozzle_anomaly", r.fault_mode_reason
+    g = r.throat_growth
+    assert g.departure > g.tolerance > 0, g
 
 
 def test_late_breach_is_detected(slice_runs):
@@ -171,6 +173,7 @@ def test_a_throat_step_seen_by_the_load_cell_is_a_nozzle_anomaly_not_a_breach(sl
     firing, r = slice_runs["nozzle_step"]
     assert not r.breach.detected, r.fault_mode_reason
     assert r.fault_mode == "nozzle_anomaly", r.fault_mode_reason
+    assert _throat_error_after(firing, r) < 0.01, "expected the reported throat to follow the true one after the step"
     note = next(n for n in r.notes if "throat stepping" in n)
     size, t_step = (float(v) for v in re.search(r"\(([+-][0-9.]+)% \+- [0-9.]+% at ([0-9.]+) s", note).groups())
     # the generator centres the step at t_step_fraction of the design's burn time, on the integrator's clock
@@ -181,14 +184,25 @@ def test_a_throat_step_seen_by_the_load_cell_is_a_nozzle_anomaly_not_a_breach(sl
 
 def test_without_the_step_test_the_same_throat_step_is_not_named(slice_runs, monkeypatch, tmp_path):
     """The twin of the test above with the load-cell step test switched off, so it can fail: the
-    step is then not named (on the 300-firing campaign two such steps read as breaches)."""
+    step is then not named and the throat the hole is read against misses it (on the 300-firing
+    campaign two such steps read as breaches)."""
     from srbfdp.diagnose import throat_steps
 
     firing, _ = slice_runs["nozzle_step"]
     monkeypatch.setattr(throat_steps, "find_throat_steps", lambda *a, **k: ())
     path = write_firing(firing, tmp_path, "nozzle_step", DESIGN)
     r = analyze(path, write=False).result
-    assert r.fault_mode != "nozzle_anomaly" and not any("throat stepping" in n for n in r.notes), r.fault_mode
+    assert r.throat_steps == () and "stepping" not in r.fault_mode_reason, r.fault_mode_reason
+    assert _throat_error_after(firing, r) > 0.04, "expected the ablation law's throat to miss the step"
+
+
+def _throat_error_after(firing, r) -> float:
+    """Median |reported - true| nozzle throat over the last third of the analysed burn, a fraction of the true [-]."""
+    rec = r.reconstruction
+    t = rec.time[rec.active]
+    late = t >= t[0] + 2 / 3 * (t[-1] - t[0])
+    true = np.interp(t[late], firing.truth["time_s"], firing.truth["throat_area_m2"])
+    return float(np.median(np.abs(rec.nozzle_throat_area[rec.active][late] / true - 1.0)))
 
 
 def test_breach_beside_a_throat_step_is_dated_by_the_hole_not_the_step(slice_runs):

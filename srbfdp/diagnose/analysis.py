@@ -17,7 +17,7 @@ from ..numerics.sampling import decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
 from . import calibration as cal
-from . import evidence, faultmode, onset, throat_steps
+from . import evidence, faultmode, onset, throat_growth, throat_steps
 from . import reconstruct as rc
 from .plausibility import check_plausibility
 from ..numerics.threads import one_blas_thread
@@ -345,6 +345,12 @@ def analyze_firing(
               faultmode.FaultModeResult("nozzle_anomaly", f"the load cell shows the nozzle throat stepping ({said}) "
                                         "under every jet hypothesis of the design's sites: the nozzle throat changed "
                                         "at once, not a hole", chi2=fm.chi2))
+    growth = None
+    if by_dir is not None and not steps and not detected and _dead_channel(firing, "thrust") is None:
+        # no breach and no step: does the load cell's throat grow as the ablation law says?
+        growth = throat_growth.throat_growth(t, by_dir["radial"], rec.nozzle_throat_area, rec.active)
+        if growth is not None and growth.anomalous and fm.mode in ("nominal", "burn_area_anomaly"):
+            fm = _growth_mode(growth, motor, fm)
     if ev is not None and ev[1].hole_bound is not None:
         # the band holds the hole whichever reading is right: no breach found, it reaches the largest
         # hole the data cannot exclude (the 95 % quantile of the hole given a breach), so a hole the
@@ -408,7 +414,7 @@ def analyze_firing(
             rec.active, rec.effective_throat_area, rec.nozzle_throat_area + hole)),
         thrust=thrust, breach=breach, fault_mode=fm.mode, fault_mode_reason=fm.reason,
         ignition_s=window.ignition, burnout_s=window.burnout, total_impulse_Ns=impulse,
-        calibration=calib, notes=tuple(notes), throat_steps=tuple(steps),
+        calibration=calib, notes=tuple(notes), throat_steps=tuple(steps), throat_growth=growth,
         inputs={"method": options.method, "calibrate_until_s": options.calibrate_until,
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
@@ -426,6 +432,26 @@ def _throat_steps(t, p, F, motor: Motor, rec, calib, baseline, block: float):
         ratios = {d: cal.thrust_throat(t, p, F, motor, rec.effective_throat_area, axial_sign=sign) / k_f
                   / rec.nozzle_throat_area - 1.0 for d, sign in signs.items()}
     return throat_steps.find_throat_steps(t, ratios, rec.active, block)
+
+
+def _growth_mode(growth, motor: Motor, fm) -> faultmode.FaultModeResult:
+    """The fault mode of a load-cell throat that departs from the ablation law (:mod:`.throat_growth`):
+    a nozzle anomaly, or undetermined when a fault site's jet would move the load cell the same way."""
+    said = (f"the load cell's throat grew {growth.departure:+.1%} of its area beyond the ablation law's own "
+            f"{growth.law_growth:+.1%} between {growth.span_s[0]:.3g} and {growth.span_s[1]:.3g} s, more than the "
+            f"{growth.tolerance:.1%} the law's speed (within {throat_growth.ABLATION_TOLERANCE:.0%}) and the "
+            "transducers' drifts allow")
+    jet = "forward" if growth.departure < 0 else "aft"
+    sites = [s.name for s in motor.fault_sites if s.jet_direction == jet]
+    if sites:
+        what = "takes thrust off" if jet == "forward" else "adds thrust to"
+        return faultmode.FaultModeResult(
+            "undetermined", f"{said}: the nozzle throat {'closing' if jet == 'forward' else 'eroding faster'}, or a "
+                            f"hole at {', '.join(sites)} whose {jet} jet {what} the load cell while the pressure shows "
+                            "no breach; check the motor", chi2=fm.chi2)
+    how = "faster than" if growth.departure > 0 else "slower than (a deposit?)"
+    return faultmode.FaultModeResult("nozzle_anomaly", f"{said}: the nozzle throat changed {how} its design says, not "
+                                     "a hole", chi2=fm.chi2)
 
 
 def _flow_ratio_before(t, rec, t_end: float, span: float) -> float:

@@ -132,6 +132,8 @@ def verdict_text(summary: Mapping[str, Any]) -> str | None:
     if not isinstance(b, Mapping):
         return None
     if not b.get("detected"):
+        if summary.get("fault_mode") == "undetermined":
+            return "No breach detected in the pressure; the load cell departs from the nozzle's thrust (see the fault mode)"
         return "No breach detected"
     text = "Case breach detected"
     onset = _num(b.get("onset_s"))
@@ -221,6 +223,8 @@ def _verdict_kind(summary: Mapping[str, Any]) -> tuple[str, str]:
         return "bad", "CASE BREACH"
     if mode in (None, "nominal"):
         return "ok", "NO BREACH"
+    if mode == "undetermined":  # the load cell departs in a way a hole's jet could explain too
+        return "warn", "UNDETERMINED — NO BREACH IN THE PRESSURE, CHECK THE MOTOR"
     return "warn", f"NO CASE BREACH — {str(mode).replace('_', ' ')}"
 
 

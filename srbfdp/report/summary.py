@@ -218,7 +218,12 @@ def analysis_summary(result: AnalysisResult, versions: dict | None = None) -> di
         # abrupt steps of the nozzle throat the load cell showed (docs/model.md, Throat steps)
         "nozzle": {"throat_steps": [
             {"time_s": st.time_s, "fraction_of_throat": st.fraction, "sigma": st.sigma, "width_s": st.width_s,
-             "z": st.z} for st in result.throat_steps]},
+             "z": st.z} for st in result.throat_steps],
+            # the load cell's throat growth beyond the ablation law's, and what the design allows
+            "throat_growth": None if result.throat_growth is None else {
+                "departure_fraction": result.throat_growth.departure, "tolerance_fraction": result.throat_growth.tolerance,
+                "law_growth_fraction": result.throat_growth.law_growth, "span_s": list(result.throat_growth.span_s),
+                "anomalous": result.throat_growth.anomalous}},
         "calibration": calibration_summary(result.calibration),
         "ballistics": _ballistics_block(result),
         "data_quality": (result.firing.quality.as_dict() if getattr(result.firing, "quality", None) is not None
