@@ -17,7 +17,7 @@ from ..numerics.sampling import decimate, savgol_smooth, uniform_step
 from ..results import AnalysisResult, BaselineInfo, Breach, Calibration, Firing, ThrustDecomposition
 from ..units import MPA
 from . import calibration as cal
-from . import evidence, faultmode, onset, throat_growth, throat_steps
+from . import evidence, faultmode, load_cell, onset, throat_steps
 from . import reconstruct as rc
 from .plausibility import check_plausibility
 from ..numerics.threads import one_blas_thread
@@ -196,19 +196,17 @@ def analyze_firing(
         notes.append(f"the breach opened inside the default calibration window: calibrated again on the firing up to "
                      f"{until:.3g} s")
         web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(calib)
-    steps = () if F is None else _throat_steps(t, p, F, motor, rec, calib, baseline, block)
+    # the load cell's throat per jet direction (s_et, which it reads through, does not depend on
+    # the throat the hole is read against)
+    by_dir = None if F is None else load_cell.throats_by_direction(t, p, F, motor, rec, calib, baseline)
+    steps = () if by_dir is None else load_cell.steps_of(t, by_dir, motor, rec, block)
     if steps:
-        # the load cell shows the throat stepping: read the hole against the ablation law with the
-        # steps, each taken as the mass balance sees it (times the local s_et/s_t before it)
-        law = rec.nozzle_throat_area
-        gains = [_flow_ratio_before(t, rec, s.time_s - s.width_s, 3 * block) for s in steps]
+        # the load cell shows the throat stepping: read the hole against the ablation law with the steps
+        read_against, physical = load_cell.stepped_throats(t, rec, steps, block)
         web_ref, level_sigma, rec, cal_sigma, det, ev, ev_neg = reconstruct_and_detect(
-            calib, throat=throat_steps.stepped_throat(t, law, steps, gains),
-            templates=throat_steps.step_columns(t, steps))
-        rec = replace(rec, nozzle_throat_area=throat_steps.stepped_throat(t, law, steps))
-        notes.append("the load cell shows the nozzle throat stepping (" + ", ".join(
-            f"{s.fraction:+.1%} +- {s.sigma:.1%} at {s.time_s:.3g} s" for s in steps) + "): the hole is read against "
-            "the ablation law's throat with these steps, their sizes' uncertainty in the baseline")
+            calib, throat=read_against, templates=throat_steps.step_columns(t, steps))
+        rec = replace(rec, nozzle_throat_area=physical)
+        notes.append(load_cell.steps_note(steps))
     if baseline is not None:
         past = rec.active & ((rec.web > baseline.web[-1]) | (rec.web < baseline.web[0]))
         if past.any():
@@ -240,17 +238,6 @@ def analyze_firing(
     on = (ev[1].onset_s if _found(ev) else ev_neg[1].onset_s if _found(ev_neg)
           else det.onset_s if det.detected else det_neg.onset_s)
 
-    by_dir = None
-    if F is not None:
-        k_f = calib.thrust_scale or 1.0
-        if baseline is not None and baseline.thrust_correction is not None:
-            # relative to the sister's nominal course of the load cell's throat, along the web; the
-            # ablation law's throat times k_F(R) is the nominal throat the load cell shows
-            k_f = np.interp(rec.web, baseline.web, baseline.thrust_correction)
-        by_dir = {
-            d: cal.thrust_throat(t, p, F, motor, rec.effective_throat_area, axial_sign=s) / k_f
-            for d, s in (("radial", 0.0), ("forward", -1.0), ("aft", 1.0))
-        }
     fm = faultmode.classify(
         t, rec.effective_throat_area, rec.nozzle_throat_area, by_dir, anomaly=anomaly, onset_s=on, active=rec.active,
         block_s=block, sites=motor.fault_sites, throat_area0=s_t0, excess_sign=sign,
@@ -336,21 +323,12 @@ def analyze_firing(
         fm = replace(fm, mode="case_breach+nozzle_anomaly",
                      reason=f"{fm.reason}; and a case breach beside it: the hole read against the throat the load "
                             f"cell shows holds the evidence of a breach (probability {ev[1].probability:.3g})")
-    if steps and fm.mode in ("nominal", "case_breach", "burn_area_anomaly"):
-        # the load cell names the nozzle; a deficit left after the steps is read as their sizes' error
-        said = ", ".join(f"{s.fraction:+.1%} of its area at {s.time_s:.3g} s" for s in steps)
-        fm = (replace(fm, mode="case_breach+nozzle_anomaly",
-                      reason=f"{fm.reason}; and the load cell shows the nozzle throat stepping ({said}), which the "
-                             "hole is read against") if detected else
-              faultmode.FaultModeResult("nozzle_anomaly", f"the load cell shows the nozzle throat stepping ({said}) "
-                                        "under every jet hypothesis of the design's sites: the nozzle throat changed "
-                                        "at once, not a hole", chi2=fm.chi2))
+    fm = load_cell.step_mode(steps, fm, detected)
     growth = None
     if by_dir is not None and not steps and not detected and _dead_channel(firing, "thrust") is None:
         # no breach and no step: does the load cell's throat grow as the ablation law says?
-        growth = throat_growth.throat_growth(t, by_dir["radial"], rec.nozzle_throat_area, rec.active)
-        if growth is not None and growth.anomalous and fm.mode in ("nominal", "burn_area_anomaly"):
-            fm = _growth_mode(growth, motor, fm)
+        growth = load_cell.growth_of(t, by_dir, rec)
+        fm = load_cell.growth_mode(growth, motor, fm)
     if ev is not None and ev[1].hole_bound is not None:
         # the band holds the hole whichever reading is right: no breach found, it reaches the largest
         # hole the data cannot exclude (the 95 % quantile of the hole given a breach), so a hole the
@@ -419,45 +397,6 @@ def analyze_firing(
                 "detector_delta": options.delta, "detector_threshold": options.threshold,
                 "calibrate_on": [n.source for n in nominal] if nominal else []},
     )
-
-
-def _throat_steps(t, p, F, motor: Motor, rec, calib, baseline, block: float):
-    """Steps of the load cell's throat relative to the ablation law, seen under the jet direction of
-    every fault site (:mod:`.throat_steps`)."""
-    k_f = calib.thrust_scale or 1.0
-    if baseline is not None and baseline.thrust_correction is not None:
-        k_f = np.interp(rec.web, baseline.web, baseline.thrust_correction)
-    signs = {"radial": 0.0} | {s.jet_direction: s.axial_sign for s in motor.fault_sites}
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratios = {d: cal.thrust_throat(t, p, F, motor, rec.effective_throat_area, axial_sign=sign) / k_f
-                  / rec.nozzle_throat_area - 1.0 for d, sign in signs.items()}
-    return throat_steps.find_throat_steps(t, ratios, rec.active, block)
-
-
-def _growth_mode(growth, motor: Motor, fm) -> faultmode.FaultModeResult:
-    """The fault mode of a load-cell throat that departs from the ablation law (:mod:`.throat_growth`):
-    a nozzle anomaly, or undetermined when a fault site's jet would move the load cell the same way."""
-    said = (f"the load cell's throat grew {growth.departure:+.1%} of its area beyond the ablation law's own "
-            f"{growth.law_growth:+.1%} between {growth.span_s[0]:.3g} and {growth.span_s[1]:.3g} s, more than the "
-            f"{growth.tolerance:.1%} the law's speed (within {throat_growth.ABLATION_TOLERANCE:.0%}) and the "
-            "transducers' drifts allow")
-    jet = "forward" if growth.departure < 0 else "aft"
-    sites = [s.name for s in motor.fault_sites if s.jet_direction == jet]
-    if sites:
-        what = "takes thrust off" if jet == "forward" else "adds thrust to"
-        return faultmode.FaultModeResult(
-            "undetermined", f"{said}: the nozzle throat {'closing' if jet == 'forward' else 'eroding faster'}, or a "
-                            f"hole at {', '.join(sites)} whose {jet} jet {what} the load cell while the pressure shows "
-                            "no breach; check the motor", chi2=fm.chi2)
-    how = "faster than" if growth.departure > 0 else "slower than (a deposit?)"
-    return faultmode.FaultModeResult("nozzle_anomaly", f"{said}: the nozzle throat changed {how} its design says, not "
-                                     "a hole", chi2=fm.chi2)
-
-
-def _flow_ratio_before(t, rec, t_end: float, span: float) -> float:
-    """Median s_et/s_t over the ``span`` seconds of the burn before ``t_end`` [-] (1 with none)."""
-    sel = rec.active & (t < t_end) & (t >= t_end - span)
-    return float(np.median(rec.effective_throat_area[sel] / rec.nozzle_throat_area[sel])) if sel.any() else 1.0
 
 
 def _evidence_both(t, rec, motor: Motor, block: float, level_sigma: float, learned: bool = False, templates=None):
