@@ -718,3 +718,22 @@ def test_responsive_css_for_a_phone():
     # every table sits in a scroll box, so no table widens the page body
     bare = re.findall(r"(?<!<div class=\"scroll\">\n)<table", html)
     assert bare == [], f"{len(bare)} table(s) outside a scroll box"
+
+
+def test_the_nozzle_block_reads_as_sentences_not_json():
+    """The load cell's throat steps and growth (summary.json ``nozzle``) on the page: in per cent,
+    seconds and milliseconds, not as the raw block; nothing when the block says nothing."""
+    from srbfdp.report.nozzle_view import nozzle_view
+
+    nozzle = {"throat_steps": [{"time_s": 2.890685, "fraction_of_throat": 0.09634, "sigma": 0.0153, "width_s": 0.0625,
+                                "z": 41.0}],
+              "throat_growth": {"departure_fraction": 0.0413, "tolerance_fraction": 0.0252, "law_growth_fraction": 0.0141,
+                                "span_s": [3.8, 8.3], "anomalous": True}}
+    rows = nozzle_view(nozzle)
+    assert rows[0][:2] == ("Throat step", "+9.6% ± 1.5% of the throat area at 2.891 s (over 62 ms)"), rows[0]
+    assert rows[1][:2] == ("Throat growth beyond the ablation law",
+                           "+4.1% of the area from 3.80 to 8.30 s (beyond ±2.5%; the law itself +1.4%)"), rows[1]
+    assert nozzle_view({"throat_steps": [], "throat_growth": None}) is None and nozzle_view(None) is None
+    _, html = _page(nozzle=nozzle)
+    assert "Nozzle throat from the load cell" in html and "+9.6% ± 1.5% of the throat area at 2.891 s" in html
+    assert "fraction_of_throat" not in html, "the raw block is not shown beside its rows"

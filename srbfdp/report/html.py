@@ -20,6 +20,7 @@ import numpy as np
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 
 from ..units import IN2, INCH, LBF, MPA, PSI
+from .nozzle_view import nozzle_view
 from .quality_view import data_quality_view
 
 __all__ = [
@@ -32,7 +33,7 @@ _HANDLED = {
     "schema", "firing", "motor", "motor_source", "method", "fault_mode", "fault_mode_reason",
     "breach", "calibration", "notes", "inputs", "versions", "units", "ignition_s", "burnout_s",
     "burn_time_s", "total_impulse_Ns", "peak_pressure_Pa", "peak_thrust_measured_N",
-    "peak_thrust_model_N", "n_samples", "has_thrust", "data_quality",
+    "peak_thrust_model_N", "n_samples", "has_thrust", "data_quality", "nozzle",
 }
 
 # what each analysis plot shows, under the plot
@@ -653,6 +654,7 @@ def render_html(
         "calibration": calibration_view(summary.get("calibration")),
         "notes": [str(n) for n in (summary.get("notes") or [])],
         "data_quality": data_quality_view(summary.get("data_quality")),
+        "nozzle": nozzle_view(summary.get("nozzle")),
         "versions": _flatten(dict(versions or {})),
         "schema": summary.get("schema"),
         "tables": {name: _preview(df, summary) for name, df in (tables_preview or {}).items()},
