@@ -96,9 +96,8 @@ def _nan_in(a: np.ndarray) -> bool:
 
 
 def _scipy_median(x: np.ndarray) -> np.ndarray:
-    from scipy import (
-        ndimage,  # here, not at import: only for what the network does not take
-    )
+    # here, not at import: only for what the network does not take
+    from scipy import ndimage
 
     return ndimage.median_filter(x, size=HAMPEL_WINDOW, mode="nearest")
 

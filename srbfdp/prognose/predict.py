@@ -532,13 +532,14 @@ def predict_series(firing: Firing, motor: Motor, cuts, *, to: float | None = Non
     cuts = list(cuts)
     ahead: dict[int, Any] = {}
 
+    at = [float(firing.time[-1]) if c is None else float(c) for c in cuts]  # each cut-off's time [s]
     unsent = 1 if analyse_elsewhere is not None else len(cuts)  # the next cut-off to send there
     analysed: dict[int, AnalysisResult] = {}  # by the number of samples a cut-off keeps: the same data, one analysis
     for i, c in enumerate(cuts):
-        kept = int(np.searchsorted(firing.time, (float(firing.time[-1]) if c is None else float(c)) + 1e-12, side="right"))
+        kept = int(np.searchsorted(firing.time, at[i] + 1e-12, side="right"))
         given = ahead.pop(i)() if i in ahead else None  # waited for in the order sent
         while unsent <= min(i + IN_FLIGHT, len(cuts) - 1):  # cut-offs i+1 .. i+IN_FLIGHT in flight meanwhile
-            cut = _cut(firing, float(firing.time[-1]) if cuts[unsent] is None else float(cuts[unsent]))
+            cut = _cut(firing, at[unsent])
             if cut.time.size >= 50:
                 ahead[unsent] = analyse_elsewhere(cut, motor, AnalyzeOptions(web_calibration=False))
             unsent += 1

@@ -3,17 +3,10 @@ the throat (docs/model.md, *Throat steps* and *Throat growth*)."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
-
-def _num(v: Any) -> float | None:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        return None
-    return None if math.isnan(x) else x
+from .values import finite_or_none as _num
 
 
 def nozzle_view(nozzle: Mapping[str, Any] | None) -> list[tuple[str, str, str]] | None:
